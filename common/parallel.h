@@ -1,0 +1,46 @@
+// The one file that speaks TBB (STYLE.md habit 9).
+//
+// parallel_for splits [0, n) into chunks of at most `grain` items with a fixed, thread-count
+// independent partition (TBB's simple_partitioner), so work that writes disjoint outputs gives
+// the same bits with 1 or 2 threads. Below `grain` items everything runs inline on the caller's
+// thread, which keeps tiny tensors serial and free of scheduling cost.
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <memory>
+
+namespace pm {
+
+using RangeFn = std::function<void(std::ptrdiff_t begin, std::ptrdiff_t end)>;
+
+void parallel_for_impl(std::ptrdiff_t n, std::ptrdiff_t grain, const RangeFn& fn);
+
+template <class F>
+void parallel_for(std::ptrdiff_t n, std::ptrdiff_t grain, F&& fn) {
+  if (n <= 0) return;
+  if (n <= grain) {
+    fn(std::ptrdiff_t{0}, n);
+    return;
+  }
+  parallel_for_impl(n, grain, RangeFn(std::forward<F>(fn)));
+}
+
+// Limits the number of worker threads for the lifetime of the object (CLI --threads).
+// threads <= 0 keeps TBB's default (all cores).
+class ThreadLimit {
+public:
+  explicit ThreadLimit(int threads);
+  ~ThreadLimit();
+  ThreadLimit(const ThreadLimit&) = delete;
+  ThreadLimit& operator=(const ThreadLimit&) = delete;
+
+private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// The number of threads parallel_for may use right now.
+int max_threads();
+
+}  // namespace pm

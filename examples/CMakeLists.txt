@@ -1,0 +1,2 @@
+add_executable(example_mlp_regression mlp_regression.cpp)
+target_link_libraries(example_mlp_regression PRIVATE pelvimesh_autodiff)
