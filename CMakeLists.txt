@@ -27,7 +27,9 @@ target_link_libraries(pelvimesh_gmsh_dep INTERFACE ${GMSH_LIBRARY})
 
 add_compile_options(-Wall -Wextra)
 if(PELVIMESH_NATIVE)
-  add_compile_options(-march=native)
+  # AVX-512 is left out: g++ 12 reports false -Wmaybe-uninitialized warnings inside its
+  # intrinsics with Eigen, and the 2-core machines gain little from it.
+  add_compile_options(-march=native -mno-avx512f)
 endif()
 if(PELVIMESH_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
