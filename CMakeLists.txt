@@ -68,10 +68,14 @@ pelvimesh_library(pelvimesh_nn nn pelvimesh_autodiff pelvimesh_geometry)
 pelvimesh_library(pelvimesh_optim optim pelvimesh_autodiff pelvimesh_geometry)
 pelvimesh_library(pelvimesh_recon recon pelvimesh_optim pelvimesh_nn pelvimesh_gmsh_dep)
 
+# The subcommands are a library (the tests list them); main.cpp only dispatches.
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/recon/cli/*.cpp)
-add_executable(pelvimesh ${cli_srcs})
-target_link_libraries(pelvimesh PRIVATE pelvimesh_recon)
-target_compile_definitions(pelvimesh PRIVATE PELVIMESH_VERSION="${PROJECT_VERSION}")
+list(FILTER cli_srcs EXCLUDE REGEX ".*/recon/cli/main\\.cpp$")
+add_library(pelvimesh_cli STATIC ${cli_srcs})
+target_link_libraries(pelvimesh_cli PUBLIC pelvimesh_recon)
+target_compile_definitions(pelvimesh_cli PUBLIC PELVIMESH_VERSION="${PROJECT_VERSION}")
+add_executable(pelvimesh ${CMAKE_CURRENT_SOURCE_DIR}/recon/cli/main.cpp)
+target_link_libraries(pelvimesh PRIVATE pelvimesh_cli)
 
 add_subdirectory(examples)
 if(PELVIMESH_TESTS)

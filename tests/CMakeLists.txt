@@ -4,7 +4,7 @@ find_package(doctest REQUIRED)
 file(GLOB support_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
 add_library(pelvimesh_test_support STATIC ${support_srcs} ${CMAKE_CURRENT_SOURCE_DIR}/support/doctest_main.cpp)
 target_include_directories(pelvimesh_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(pelvimesh_test_support PUBLIC pelvimesh_recon doctest::doctest)
+target_link_libraries(pelvimesh_test_support PUBLIC pelvimesh_cli doctest::doctest)
 target_compile_definitions(pelvimesh_test_support PUBLIC
   PELVIMESH_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   PELVIMESH_SHARED_DATA_DIR="${CMAKE_SOURCE_DIR}/../shared/data"
