@@ -1,0 +1,160 @@
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Geometry>
+
+#include "common/error.h"
+#include "common/rng.h"
+#include "geometry/distance_transform.h"
+#include "geometry/marching_cubes.h"
+#include "geometry/slice_interpolation.h"
+
+using namespace pm::geo;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+Mask random_mask(pm::Rng& rng, std::array<int, 3> dims, const Eigen::Matrix4d& A, double fill) {
+  Mask m(dims, A, 0);
+  for (auto& v : m.data) v = rng.uniform() < fill;
+  return m;
+}
+
+// Brute force: nearest centre satisfying `want` (in 3-D, or within the slice orthogonal to axis).
+double brute_distance(const Mask& m, int i, int j, int k, bool want, int slice_axis) {
+  double best = std::numeric_limits<double>::infinity();
+  const int p[3] = {i, j, k};
+  for (int c = 0; c < m.dims[2]; ++c)
+    for (int b = 0; b < m.dims[1]; ++b)
+      for (int a = 0; a < m.dims[0]; ++a) {
+        const int q[3] = {a, b, c};
+        if (slice_axis >= 0 && q[slice_axis] != p[slice_axis]) continue;
+        if ((m.at(a, b, c) != 0) != want) continue;
+        best = std::min(best, (m.world(a, b, c) - m.world(i, j, k)).norm());
+      }
+  return best;
+}
+
+double signed_volume(const Mesh& m) {
+  double v = 0;
+  for (int f = 0; f < m.F.rows(); ++f) {
+    const Eigen::Vector3d a = m.V.row(m.F(f, 0)), b = m.V.row(m.F(f, 1)), c = m.V.row(m.F(f, 2));
+    v += a.dot(b.cross(c)) / 6.0;
+  }
+  return v;
+}
+
+Eigen::Matrix4d sagittal_affine() {
+  // Sagittal slices along voxel axis 0 (5 mm), 0.7 mm in-plane, rotated and shifted.
+  Eigen::Matrix4d A = Eigen::Matrix4d::Identity();
+  A.topLeftCorner<3, 3>() = Eigen::AngleAxisd(0.3, Eigen::Vector3d(0, 0, 1)).toRotationMatrix() *
+                            Eigen::Vector3d(5.0, 0.7, 0.7).asDiagonal();
+  A.block<3, 1>(0, 3) = Eigen::Vector3d(-20, -15, 4);
+  return A;
+}
+
+}  // namespace
+
+TEST_CASE("distance_transform: matches brute force on random anisotropic masks") {
+  pm::Rng rng(5);
+  Eigen::Matrix4d A = Eigen::Matrix4d::Identity();
+  A.topLeftCorner<3, 3>() = Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix() *
+                            Eigen::Vector3d(0.7, 1.3, 5.0).asDiagonal();
+  for (int trial = 0; trial < 20; ++trial) {
+    const Mask m = random_mask(rng, {7, 6, 5}, A, trial < 10 ? 0.1 : 0.6);
+    for (int slice_axis : {-1, 0, 2}) {
+      const ScalarField d = distance_transform(m, {slice_axis});
+      const ScalarField s = signed_distance(m, {slice_axis});
+      for (int k = 0; k < 5; ++k)
+        for (int j = 0; j < 6; ++j)
+          for (int i = 0; i < 7; ++i) {
+            const double to_in = brute_distance(m, i, j, k, true, slice_axis);
+            const double to_out = brute_distance(m, i, j, k, false, slice_axis);
+            if (std::isinf(to_in)) {
+              REQUIRE(std::isinf(d.at(i, j, k)));
+            } else {
+              REQUIRE(d.at(i, j, k) == doctest::Approx(to_in).epsilon(1e-5));
+            }
+            const double expect = m.at(i, j, k) ? -to_out : to_in;
+            if (std::isinf(expect)) {
+              REQUIRE(s.at(i, j, k) == static_cast<float>(expect));
+            } else {
+              REQUIRE(s.at(i, j, k) == doctest::Approx(expect).epsilon(1e-5));
+            }
+          }
+    }
+  }
+}
+
+TEST_CASE("distance_transform: empty mask is infinite, bad options throw") {
+  const Mask empty({4, 3, 2}, Eigen::Matrix4d::Identity(), 0);
+  const ScalarField d = distance_transform(empty);
+  CHECK(std::all_of(d.data.begin(), d.data.end(), [](float v) { return std::isinf(v) && v > 0; }));
+  CHECK_THROWS_AS(distance_transform(empty, {3}), pm::InputError);
+  Mask bad = empty;
+  bad.data.resize(5);
+  CHECK_THROWS_AS(signed_distance(bad), pm::InputError);
+}
+
+TEST_CASE("interpolate_slices: a sphere from 5 mm slices beats plain marching cubes") {
+  const double r = 22.0;
+  const Eigen::Matrix4d A = sagittal_affine();
+  Mask mask({14, 90, 90}, A, 0);
+  const Eigen::Vector3d c = mask.world(6.3, 44.2, 45.1);
+  for (int k = 0; k < 90; ++k)
+    for (int j = 0; j < 90; ++j)
+      for (int i = 0; i < 14; ++i) mask.at(i, j, k) = (mask.world(i, j, k) - c).norm() < r;
+
+  const ScalarField field = interpolate_slices(mask);
+  CHECK(field.dims[0] == 15 * 7 + 1);  // auto axis 0, factor round(5 / 0.7) = 7
+  CHECK(field.dims[1] == 90);
+  CHECK(field.dims[2] == 90);
+  for (int k = 0; k < 14; ++k) {
+    const Eigen::Vector3d old_pos = mask.world(k, 3, 7);
+    const Eigen::Vector3d new_pos = field.world((k + 1) * 7, 3, 7);
+    CHECK((old_pos - new_pos).norm() < 1e-9);
+  }
+
+  auto mean_error = [&](const Mesh& m) {
+    double sum = 0;
+    for (int v = 0; v < m.V.rows(); ++v) sum += std::abs((m.V.row(v).transpose() - c).norm() - r);
+    return sum / static_cast<double>(m.V.rows());
+  };
+  const Mesh smooth = marching_cubes(field, 0.0f);
+  const Mesh plain = marching_cubes(mask);
+  const double e_smooth = mean_error(smooth), e_plain = mean_error(plain);
+  MESSAGE("mean |d| interpolated " << e_smooth << " mm, plain MC " << e_plain << " mm");
+  CHECK(e_smooth < 0.6 * e_plain);
+  const double vol = 4.0 / 3.0 * kPi * r * r * r;
+  CHECK(signed_volume(smooth) == doctest::Approx(vol).epsilon(0.04));
+}
+
+TEST_CASE("interpolate_slices: options, caps and failure modes") {
+  Mask mask({5, 6, 4}, Eigen::Matrix4d::Identity(), 0);
+  mask.at(2, 2, 1) = mask.at(2, 3, 1) = mask.at(2, 2, 2) = 1;
+  const ScalarField f = interpolate_slices(mask, {2, 4, 0.0});
+  CHECK(f.dims[2] == 5 * 4 + 1);
+  // Old slice 1 sits at new index 8 and keeps the per-slice signed distance.
+  const ScalarField s = signed_distance(mask, {2});
+  for (int j = 0; j < 6; ++j)
+    for (int i = 0; i < 5; ++i) CHECK(f.at(i, j, 8) == doctest::Approx(s.at(i, j, 1)));
+  // Caps: the surface closes halfway between the last organ slice and the next.
+  const Mesh m = marching_cubes(f, 0.0f);
+  double zmin = 1e9, zmax = -1e9;
+  for (int v = 0; v < m.V.rows(); ++v) {
+    zmin = std::min(zmin, m.V(v, 2));
+    zmax = std::max(zmax, m.V(v, 2));
+  }
+  CHECK(zmin == doctest::Approx(0.5).epsilon(0.01));
+  CHECK(zmax == doctest::Approx(2.5).epsilon(0.01));
+  // Empty mask: no surface.
+  CHECK(marching_cubes(interpolate_slices(Mask({3, 3, 3}, Eigen::Matrix4d::Identity(), 0)), 0.0f).F.rows() == 0);
+  CHECK_THROWS_AS(interpolate_slices(mask, {3, 0, 0.0}), pm::InputError);
+  CHECK_THROWS_AS(interpolate_slices(mask, {-1, -2, 0.0}), pm::InputError);
+  CHECK_THROWS_AS(interpolate_slices(mask, {-1, 0, -1.0}), pm::InputError);
+  CHECK_THROWS_AS(interpolate_slices(Mask()), pm::InputError);
+}
