@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -115,60 +116,79 @@ const CaseTable& case_table() {
   return table;
 }
 
-// ---- The padded classification volume ------------------------------------------------------------
+// ---- Padded planes, classified on the fly ---------------------------------------------------------
 // Padded grid: W = nx + 2, H = ny + 2, D = nz + 2; padded (i, j, k) is voxel (i-1, j-1, k-1).
-struct Padded {
+// A plane is W*H inside flags (padding 0) and H row flags (row has an inside voxel). Planes are
+// classified when needed instead of copying the whole volume: a padded copy costs more in page
+// faults than the extraction itself.
+struct Grid {
   int W = 0, H = 0, D = 0;
-  std::vector<std::uint8_t> in;        // W*H*D inside flags, padding 0
-  std::vector<std::uint8_t> row_any;   // H*D: row (j, k) has an inside voxel
-  const std::uint8_t* plane(int k) const { return in.data() + static_cast<std::size_t>(W) * H * k; }
-  const std::uint8_t* rows(int k) const { return row_any.data() + static_cast<std::size_t>(H) * k; }
+};
+
+struct Plane {
+  std::vector<std::uint8_t> in, rows;
 };
 
 template <class IsInside>
-Padded classify(const std::array<int, 3>& dims, IsInside is_inside) {
-  Padded p;
-  p.W = dims[0] + 2;
-  p.H = dims[1] + 2;
-  p.D = dims[2] + 2;
-  p.in.assign(static_cast<std::size_t>(p.W) * p.H * p.D, 0);
-  p.row_any.assign(static_cast<std::size_t>(p.H) * p.D, 0);
-  parallel_for(dims[2], 4, [&](std::ptrdiff_t k0, std::ptrdiff_t k1) {
-    for (int k = static_cast<int>(k0); k < k1; ++k) {
-      for (int j = 0; j < dims[1]; ++j) {
-        std::uint8_t* out = p.in.data() + static_cast<std::size_t>(p.W) * (j + 1 + p.H * (k + 1)) + 1;
-        const std::size_t src = static_cast<std::size_t>(dims[0]) * (j + static_cast<std::size_t>(dims[1]) * k);
-        std::uint8_t any = 0;
-        for (int i = 0; i < dims[0]; ++i) {
-          out[i] = is_inside(src + i);
-          any |= out[i];
-        }
-        p.row_any[static_cast<std::size_t>(p.H) * (k + 1) + j + 1] = any;
-      }
+void classify_plane(const std::array<int, 3>& dims, const Grid& g, int k, IsInside is_inside, Plane& out) {
+  out.in.resize(static_cast<std::size_t>(g.W) * g.H);
+  out.rows.resize(g.H);
+  if (k == 0 || k == g.D - 1) {
+    std::fill(out.in.begin(), out.in.end(), 0);
+    std::fill(out.rows.begin(), out.rows.end(), 0);
+    return;
+  }
+  std::fill(out.in.begin(), out.in.begin() + g.W, 0);
+  std::fill(out.in.end() - g.W, out.in.end(), 0);
+  out.rows.front() = out.rows.back() = 0;
+  for (int j = 0; j < dims[1]; ++j) {
+    std::uint8_t* __restrict row = out.in.data() + static_cast<std::size_t>(g.W) * (j + 1);
+    const std::size_t src = static_cast<std::size_t>(dims[0]) * (j + static_cast<std::size_t>(dims[1]) * (k - 1));
+    row[0] = row[g.W - 1] = 0;
+    std::uint8_t any = 0;
+    for (int i = 0; i < dims[0]; ++i) {
+      const std::uint8_t v = is_inside(src + i);
+      row[i + 1] = v;
+      any |= v;
     }
-  });
-  return p;
+    out.rows[j + 1] = any;
+  }
+}
+
+// Eight inside flags at once, for skipping runs of uniform voxels.
+constexpr std::uint64_t kAllOnes = 0x0101010101010101ULL;
+std::uint64_t load8(const std::uint8_t* p) {
+  std::uint64_t w;
+  std::memcpy(&w, p, 8);
+  return w;
 }
 
 // Crossed x and y edges of one padded plane, numbered from `base` in scan order (row j, then i,
 // x edge before y edge). Writes ids into xid/yid (W*H; entries of uncrossed edges are left
-// untouched and never read) and, when `emit` is given, emit(id, i, j, axis) for each.
+// untouched and never read) and calls emit(id, i, j, axis) for each.
 template <class Emit>
-int number_plane_edges(const Padded& p, int k, int base, int* xid, int* yid, Emit emit) {
-  const std::uint8_t* c = p.plane(k);
-  const std::uint8_t* rows = p.rows(k);
+int number_plane_edges(const Grid& g, const Plane& pl, int base, int* xid, int* yid, Emit emit) {
+  const std::uint8_t* c = pl.in.data();
   int id = base;
-  for (int j = 0; j < p.H; ++j) {
-    const bool next_row = j + 1 < p.H && rows[j + 1];
-    if (!rows[j] && !next_row) continue;
-    const std::uint8_t* r = c + static_cast<std::size_t>(p.W) * j;
-    for (int i = 0; i < p.W; ++i) {
-      const std::size_t at = static_cast<std::size_t>(p.W) * j + i;
-      if (i + 1 < p.W && r[i] != r[i + 1]) {
+  for (int j = 0; j < g.H; ++j) {
+    const bool next_row = j + 1 < g.H && pl.rows[j + 1];
+    if (!pl.rows[j] && !next_row) continue;
+    const std::uint8_t* r = c + static_cast<std::size_t>(g.W) * j;
+    for (int i = 0; i < g.W; ++i) {
+      // No crossing on the x edges i..i+7 nor the y edges i..i+7: skip them.
+      if (i + 9 <= g.W && j + 1 < g.H) {
+        const std::uint64_t w = load8(r + i);
+        if (w == load8(r + i + 1) && w == load8(r + i + g.W)) {
+          i += 7;
+          continue;
+        }
+      }
+      const std::size_t at = static_cast<std::size_t>(g.W) * j + i;
+      if (i + 1 < g.W && r[i] != r[i + 1]) {
         xid[at] = id;
         emit(id++, i, j, 0);
       }
-      if (j + 1 < p.H && r[i] != r[i + p.W]) {
+      if (j + 1 < g.H && r[i] != r[i + g.W]) {
         yid[at] = id;
         emit(id++, i, j, 1);
       }
@@ -177,16 +197,20 @@ int number_plane_edges(const Padded& p, int k, int base, int* xid, int* yid, Emi
   return id - base;
 }
 
-// Crossed z edges between padded planes k and k + 1.
+// Crossed z edges between two consecutive padded planes.
 template <class Emit>
-int number_z_edges(const Padded& p, int k, int base, int* zid, Emit emit) {
-  const std::uint8_t* c0 = p.plane(k);
-  const std::uint8_t* c1 = p.plane(k + 1);
+int number_z_edges(const Grid& g, const Plane& p0, const Plane& p1, int base, int* zid, Emit emit) {
+  const std::uint8_t* c0 = p0.in.data();
+  const std::uint8_t* c1 = p1.in.data();
   int id = base;
-  for (int j = 0; j < p.H; ++j) {
-    if (!p.rows(k)[j] && !p.rows(k + 1)[j]) continue;
-    for (int i = 0; i < p.W; ++i) {
-      const std::size_t at = static_cast<std::size_t>(p.W) * j + i;
+  for (int j = 0; j < g.H; ++j) {
+    if (!p0.rows[j] && !p1.rows[j]) continue;
+    for (int i = 0; i < g.W; ++i) {
+      const std::size_t at = static_cast<std::size_t>(g.W) * j + i;
+      if (i + 8 <= g.W && load8(c0 + at) == load8(c1 + at)) {
+        i += 7;
+        continue;
+      }
       if (c0[at] != c1[at]) {
         zid[at] = id;
         emit(id++, i, j, 2);
@@ -196,65 +220,110 @@ int number_z_edges(const Padded& p, int k, int base, int* zid, Emit emit) {
   return id - base;
 }
 
-// edge_t(i, j, k, axis): interpolation parameter on the padded edge from (i, j, k) along axis.
-template <class EdgeT>
-Mesh extract(const Padded& p, const Eigen::Matrix4d& voxel_to_world, EdgeT edge_t) {
+// Per-thread scratch, reused across calls (contents never carry meaning between layers).
+struct Scratch {
+  Plane planes[2];
+  std::vector<int> ids;
+};
+Scratch& thread_scratch() {
+  thread_local Scratch scratch;
+  return scratch;
+}
+
+// is_inside(flat index) -> 0/1; edge_t(i, j, k, axis): interpolation parameter on the padded edge
+// from (i, j, k) along axis.
+template <class IsInside, class EdgeT>
+Mesh extract(const std::array<int, 3>& dims, const Eigen::Matrix4d& voxel_to_world, IsInside is_inside,
+             EdgeT edge_t) {
   const CaseTable& table = case_table();
-  const int layers = p.D - 1;  // cell layer k lies between padded planes k and k + 1
+  const Grid g{dims[0] + 2, dims[1] + 2, dims[2] + 2};
+  const int layers = g.D - 1;  // cell layer k lies between padded planes k and k + 1
+  const std::size_t plane_size = static_cast<std::size_t>(g.W) * g.H;
   auto no_emit = [](int, int, int, int) {};
 
   // Pass 1: vertices owned by each layer (x/y edges of plane k, z edges from k to k + 1).
-  std::vector<int> plane_count(p.D, 0), z_count(layers, 0);
-  parallel_for(layers, 8, [&](std::ptrdiff_t k0, std::ptrdiff_t k1) {
-    std::vector<int> scratch(static_cast<std::size_t>(p.W) * p.H * 3);
-    int* xid = scratch.data();
-    int* yid = xid + p.W * p.H;
-    int* zid = yid + p.W * p.H;
+  std::vector<int> plane_count(g.D, 0), z_count(layers, 0);
+  parallel_for(layers, 16, [&](std::ptrdiff_t k0, std::ptrdiff_t k1) {
+    Scratch& s = thread_scratch();
+    s.ids.resize(plane_size * 5);
+    Plane* cur = &s.planes[0];
+    Plane* next = &s.planes[1];
+    classify_plane(dims, g, static_cast<int>(k0), is_inside, *cur);
     for (int k = static_cast<int>(k0); k < k1; ++k) {
-      plane_count[k] = number_plane_edges(p, k, 0, xid, yid, no_emit);
-      z_count[k] = number_z_edges(p, k, 0, zid, no_emit);
+      classify_plane(dims, g, k + 1, is_inside, *next);
+      plane_count[k] = number_plane_edges(g, *cur, 0, s.ids.data(), s.ids.data() + plane_size, no_emit);
+      z_count[k] = number_z_edges(g, *cur, *next, 0, s.ids.data(), no_emit);
+      std::swap(cur, next);
     }
   });
   std::vector<int> offset(layers + 1, 0);
   for (int k = 0; k < layers; ++k) offset[k + 1] = offset[k] + plane_count[k] + z_count[k];
-  PELVIMESH_ASSERT(plane_count[p.D - 1] == 0);
 
-  // Pass 2: vertex positions (index space) and triangles, per layer.
+  // Pass 2: vertex positions and triangles, per layer.
   const int num_vertices = offset[layers];
+  const Eigen::Matrix3d A = voxel_to_world.topLeftCorner<3, 3>();
+  const Eigen::Vector3d b = voxel_to_world.block<3, 1>(0, 3);
   MatX3d V(num_vertices, 3);
   std::vector<std::vector<int>> layer_faces(layers);
-  parallel_for(layers, 4, [&](std::ptrdiff_t k0, std::ptrdiff_t k1) {
-    const std::size_t plane_size = static_cast<std::size_t>(p.W) * p.H;
-    std::vector<int> scratch(plane_size * 5);
-    int* xid0 = scratch.data();
+  parallel_for(layers, 16, [&](std::ptrdiff_t k0, std::ptrdiff_t k1) {
+    Scratch& s = thread_scratch();
+    s.ids.resize(plane_size * 5);
+    int* xid0 = s.ids.data();
     int* yid0 = xid0 + plane_size;
     int* xid1 = yid0 + plane_size;
     int* yid1 = xid1 + plane_size;
     int* zid = yid1 + plane_size;
-    for (int k = static_cast<int>(k0); k < k1; ++k) {
-      auto emit = [&](int id, int i, int j, int axis) {
-        Eigen::Vector3d x(i - 1.0, j - 1.0, k - 1.0);
-        x[axis] += edge_t(i, j, k, axis);
-        V.row(id) = x.transpose();
+    Plane* cur = &s.planes[0];
+    Plane* next = &s.planes[1];
+    auto emitter = [&](int plane) {
+      return [&, plane](int id, int i, int j, int axis) {
+        Eigen::Vector3d x(i - 1.0, j - 1.0, plane - 1.0);
+        x[axis] += edge_t(i, j, plane, axis);
+        V.row(id) = (A * x + b).transpose();
       };
-      number_plane_edges(p, k, offset[k], xid0, yid0, emit);
-      number_z_edges(p, k, offset[k] + plane_count[k], zid, emit);
-      number_plane_edges(p, k + 1, offset[k + 1], xid1, yid1, no_emit);
+    };
+    classify_plane(dims, g, static_cast<int>(k0), is_inside, *cur);
+    number_plane_edges(g, *cur, offset[k0], xid0, yid0, emitter(static_cast<int>(k0)));
+    for (int k = static_cast<int>(k0); k < k1; ++k) {
+      // Plane k was numbered as the previous layer's plane k + 1 (or just above, at chunk start).
+      classify_plane(dims, g, k + 1, is_inside, *next);
+      number_z_edges(g, *cur, *next, offset[k] + plane_count[k], zid, emitter(k));
+      if (k + 1 < k1)  // plane k + 1's vertices belong to layer k + 1, in this chunk
+        number_plane_edges(g, *next, offset[k + 1], xid1, yid1, emitter(k + 1));
+      else
+        number_plane_edges(g, *next, offset[k + 1], xid1, yid1, no_emit);
 
       std::vector<int>& faces = layer_faces[k];
-      const std::uint8_t* c0 = p.plane(k);
-      const std::uint8_t* c1 = p.plane(k + 1);
-      for (int j = 0; j + 1 < p.H; ++j) {
-        if (!p.rows(k)[j] && !p.rows(k)[j + 1] && !p.rows(k + 1)[j] && !p.rows(k + 1)[j + 1]) continue;
-        const std::size_t r = static_cast<std::size_t>(p.W) * j;
-        const std::size_t W = static_cast<std::size_t>(p.W);
+      faces.reserve(static_cast<std::size_t>(6) * (plane_count[k] + z_count[k]));
+      const std::uint8_t* c0 = cur->in.data();
+      const std::uint8_t* c1 = next->in.data();
+      const std::size_t W = static_cast<std::size_t>(g.W);
+      for (int j = 0; j + 1 < g.H; ++j) {
+        if (!cur->rows[j] && !cur->rows[j + 1] && !next->rows[j] && !next->rows[j + 1]) continue;
+        const std::size_t r = W * j;
         // Corners x = i of the cell, as bits 0 (y0 z0), 1 (y1 z0), 2 (y0 z1), 3 (y1 z1).
         auto column = [&](std::size_t a) {
           return c0[a] | (c0[a + W] << 1) | (c1[a] << 2) | (c1[a + W] << 3);
         };
+        // 8 cells in a row whose 36 corners are all inside or all outside: skip them.
+        auto uniform8 = [&](std::size_t a) {
+          const std::uint64_t w[8] = {load8(c0 + a), load8(c0 + a + 1), load8(c0 + a + W), load8(c0 + a + W + 1),
+                                      load8(c1 + a), load8(c1 + a + 1), load8(c1 + a + W), load8(c1 + a + W + 1)};
+          std::uint64_t all = w[0], any = w[0];
+          for (int q = 1; q < 8; ++q) {
+            all &= w[q];
+            any |= w[q];
+          }
+          return any == 0 || all == kAllOnes;
+        };
         int left = column(r);
-        for (int i = 0; i + 1 < p.W; ++i) {
+        for (int i = 0; i + 1 < g.W; ++i) {
           const std::size_t a = r + i;
+          if (i + 9 <= g.W && uniform8(a)) {
+            i += 7;
+            left = column(a + 8);
+            continue;
+          }
           const int right = column(a + 1);
           // Cell corner bits: x in bit 0, y in bit 1, z in bit 2.
           const int cs = (left & 1) | ((right & 1) << 1) | ((left & 2) << 1) | ((right & 2) << 2) |
@@ -267,6 +336,9 @@ Mesh extract(const Padded& p, const Eigen::Matrix4d& voxel_to_world, EdgeT edge_
           for (int t = 0; t < 3 * table.count[cs]; ++t) faces.push_back(ids[tri[t]]);
         }
       }
+      std::swap(xid0, xid1);
+      std::swap(yid0, yid1);
+      std::swap(cur, next);
     }
   });
 
@@ -274,7 +346,7 @@ Mesh extract(const Padded& p, const Eigen::Matrix4d& voxel_to_world, EdgeT edge_
   std::size_t total = 0;
   for (const auto& f : layer_faces) total += f.size();
   mesh.F.resize(static_cast<Eigen::Index>(total / 3), 3);
-  const bool flip = voxel_to_world.topLeftCorner<3, 3>().determinant() < 0;
+  const bool flip = A.determinant() < 0;
   Eigen::Index row = 0;
   for (const auto& f : layer_faces) {
     for (std::size_t t = 0; t < f.size(); t += 3, ++row) {
@@ -283,9 +355,7 @@ Mesh extract(const Padded& p, const Eigen::Matrix4d& voxel_to_world, EdgeT edge_
       mesh.F(row, 2) = flip ? f[t + 1] : f[t + 2];
     }
   }
-  const Eigen::Matrix3d A = voxel_to_world.topLeftCorner<3, 3>();
-  const Eigen::RowVector3d b = voxel_to_world.block<3, 1>(0, 3).transpose();
-  mesh.V = (V * A.transpose()).rowwise() + b;
+  mesh.V = std::move(V);
   return mesh;
 }
 
@@ -309,7 +379,6 @@ Mesh marching_cubes(const ScalarField& field, float iso) {
   validate(field, "marching_cubes field");
   if (!std::isfinite(iso)) throw InputError("marching_cubes iso: must be finite");
   const float* v = field.data.data();
-  const Padded p = classify(field.dims, [&](std::size_t at) { return std::uint8_t(v[at] < iso); });
   const int nx = field.dims[0], ny = field.dims[1], nz = field.dims[2];
   auto edge_t = [&](int i, int j, int k, int axis) {
     const int i1 = i + (axis == 0), j1 = j + (axis == 1), k1 = k + (axis == 2);
@@ -320,14 +389,15 @@ Mesh marching_cubes(const ScalarField& field, float iso) {
     const double t = (double(iso) - a) / (b - a);
     return std::isfinite(t) ? std::clamp(t, kMinT, 1.0 - kMinT) : 0.5;  // NaN/inf samples
   };
-  return extract(p, field.voxel_to_world, edge_t);
+  return extract(field.dims, field.voxel_to_world, [&](std::size_t at) { return std::uint8_t(v[at] < iso); },
+                 edge_t);
 }
 
 Mesh marching_cubes(const Mask& mask) {
   validate(mask, "marching_cubes mask");
   const std::uint8_t* m = mask.data.data();
-  const Padded p = classify(mask.dims, [&](std::size_t at) { return std::uint8_t(m[at] != 0); });
-  return extract(p, mask.voxel_to_world, [](int, int, int, int) { return 0.5; });
+  return extract(mask.dims, mask.voxel_to_world, [&](std::size_t at) { return std::uint8_t(m[at] != 0); },
+                 [](int, int, int, int) { return 0.5; });
 }
 
 }  // namespace pm::geo
