@@ -55,6 +55,6 @@ void BM_marching_cubes_mask_all_threads(benchmark::State& state) { run(state, 0)
 
 }  // namespace
 
-BENCHMARK(BM_marching_cubes_mask_1thread)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_marching_cubes_mask_all_threads)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_marching_cubes_mask_1thread)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
+BENCHMARK(BM_marching_cubes_mask_all_threads)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
 BENCHMARK_MAIN();

@@ -3,7 +3,8 @@
 
 Usage: /usr/bin/python3 bench/vtk_flying_edges.py [path] [nx ny nz] [threads]
 (defaults: /tmp/pelvimesh_mc_256.raw 256 256 256 1). Raw uint8, i fastest.
-Prints the best of several runs in ms and Mvoxels/s, with the triangle count.
+Prints the best of several runs, wall and process CPU time, in ms and Mvoxels/s, with the
+triangle count (CPU time is the fair figure on a loaded machine).
 """
 import sys
 import time
@@ -27,6 +28,7 @@ def main():
     image.GetPointData().SetScalars(scalars)
 
     best = float("inf")
+    best_cpu = float("inf")
     triangles = 0
     for _ in range(7):
         fe = vtk.vtkDiscreteFlyingEdges3D()
@@ -36,12 +38,15 @@ def main():
         fe.ComputeGradientsOff()
         fe.ComputeScalarsOff()
         t0 = time.perf_counter()
+        c0 = time.process_time()
         fe.Update()
         best = min(best, time.perf_counter() - t0)
+        best_cpu = min(best_cpu, time.process_time() - c0)
         triangles = fe.GetOutput().GetNumberOfCells()
     print(f"vtkDiscreteFlyingEdges3D VTK {vtk.vtkVersion.GetVTKVersion()} backend "
           f"{vtk.vtkSMPTools.GetBackend()} threads {vtk.vtkSMPTools.GetEstimatedNumberOfThreads()}: "
-          f"{best * 1e3:.1f} ms, {data.size / best * 1e-6:.0f} Mvoxels/s, {triangles} triangles")
+          f"wall {best * 1e3:.1f} ms ({data.size / best * 1e-6:.0f} Mvoxels/s), "
+          f"cpu {best_cpu * 1e3:.1f} ms ({data.size / best_cpu * 1e-6:.0f} Mvoxels/s), {triangles} triangles")
 
 
 if __name__ == "__main__":

@@ -129,8 +129,9 @@ struct Plane {
   std::vector<std::uint8_t> in, rows;
 };
 
-template <class IsInside>
-void classify_plane(const std::array<int, 3>& dims, const Grid& g, int k, IsInside is_inside, Plane& out) {
+template <class T, class IsInside>
+void classify_plane(const std::array<int, 3>& dims, const Grid& g, int k, const T* data, IsInside is_inside,
+                    Plane& out) {
   out.in.resize(static_cast<std::size_t>(g.W) * g.H);
   out.rows.resize(g.H);
   if (k == 0 || k == g.D - 1) {
@@ -143,14 +144,12 @@ void classify_plane(const std::array<int, 3>& dims, const Grid& g, int k, IsInsi
   out.rows.front() = out.rows.back() = 0;
   for (int j = 0; j < dims[1]; ++j) {
     std::uint8_t* __restrict row = out.in.data() + static_cast<std::size_t>(g.W) * (j + 1);
-    const std::size_t src = static_cast<std::size_t>(dims[0]) * (j + static_cast<std::size_t>(dims[1]) * (k - 1));
+    const T* __restrict src = data + static_cast<std::size_t>(dims[0]) * (j + static_cast<std::size_t>(dims[1]) * (k - 1));
     row[0] = row[g.W - 1] = 0;
+    const int n = dims[0];
+    for (int i = 0; i < n; ++i) row[i + 1] = is_inside(src[i]);  // vectorised
     std::uint8_t any = 0;
-    for (int i = 0; i < dims[0]; ++i) {
-      const std::uint8_t v = is_inside(src + i);
-      row[i + 1] = v;
-      any |= v;
-    }
+    for (int i = 0; i < n; ++i) any |= row[i + 1];
     out.rows[j + 1] = any;
   }
 }
@@ -230,11 +229,13 @@ Scratch& thread_scratch() {
   return scratch;
 }
 
-// is_inside(flat index) -> 0/1; edge_t(i, j, k, axis): interpolation parameter on the padded edge
+// is_inside(sample value) -> 0/1; edge_t(i, j, k, axis): interpolation parameter on the padded edge
 // from (i, j, k) along axis.
-template <class IsInside, class EdgeT>
-Mesh extract(const std::array<int, 3>& dims, const Eigen::Matrix4d& voxel_to_world, IsInside is_inside,
-             EdgeT edge_t) {
+template <class T, class IsInside, class EdgeT>
+Mesh extract(const Volume<T>& vol, IsInside is_inside, EdgeT edge_t) {
+  const std::array<int, 3>& dims = vol.dims;
+  const Eigen::Matrix4d& voxel_to_world = vol.voxel_to_world;
+  const T* data = vol.data.data();
   const CaseTable& table = case_table();
   const Grid g{dims[0] + 2, dims[1] + 2, dims[2] + 2};
   const int layers = g.D - 1;  // cell layer k lies between padded planes k and k + 1
@@ -248,9 +249,9 @@ Mesh extract(const std::array<int, 3>& dims, const Eigen::Matrix4d& voxel_to_wor
     s.ids.resize(plane_size * 5);
     Plane* cur = &s.planes[0];
     Plane* next = &s.planes[1];
-    classify_plane(dims, g, static_cast<int>(k0), is_inside, *cur);
+    classify_plane(dims, g, static_cast<int>(k0), data, is_inside, *cur);
     for (int k = static_cast<int>(k0); k < k1; ++k) {
-      classify_plane(dims, g, k + 1, is_inside, *next);
+      classify_plane(dims, g, k + 1, data, is_inside, *next);
       plane_count[k] = number_plane_edges(g, *cur, 0, s.ids.data(), s.ids.data() + plane_size, no_emit);
       z_count[k] = number_z_edges(g, *cur, *next, 0, s.ids.data(), no_emit);
       std::swap(cur, next);
@@ -282,11 +283,11 @@ Mesh extract(const std::array<int, 3>& dims, const Eigen::Matrix4d& voxel_to_wor
         V.row(id) = (A * x + b).transpose();
       };
     };
-    classify_plane(dims, g, static_cast<int>(k0), is_inside, *cur);
+    classify_plane(dims, g, static_cast<int>(k0), data, is_inside, *cur);
     number_plane_edges(g, *cur, offset[k0], xid0, yid0, emitter(static_cast<int>(k0)));
     for (int k = static_cast<int>(k0); k < k1; ++k) {
       // Plane k was numbered as the previous layer's plane k + 1 (or just above, at chunk start).
-      classify_plane(dims, g, k + 1, is_inside, *next);
+      classify_plane(dims, g, k + 1, data, is_inside, *next);
       number_z_edges(g, *cur, *next, offset[k] + plane_count[k], zid, emitter(k));
       if (k + 1 < k1)  // plane k + 1's vertices belong to layer k + 1, in this chunk
         number_plane_edges(g, *next, offset[k + 1], xid1, yid1, emitter(k + 1));
@@ -389,15 +390,12 @@ Mesh marching_cubes(const ScalarField& field, float iso) {
     const double t = (double(iso) - a) / (b - a);
     return std::isfinite(t) ? std::clamp(t, kMinT, 1.0 - kMinT) : 0.5;  // NaN/inf samples
   };
-  return extract(field.dims, field.voxel_to_world, [&](std::size_t at) { return std::uint8_t(v[at] < iso); },
-                 edge_t);
+  return extract(field, [iso](float x) { return std::uint8_t(x < iso); }, edge_t);
 }
 
 Mesh marching_cubes(const Mask& mask) {
   validate(mask, "marching_cubes mask");
-  const std::uint8_t* m = mask.data.data();
-  return extract(mask.dims, mask.voxel_to_world, [&](std::size_t at) { return std::uint8_t(m[at] != 0); },
-                 [](int, int, int, int) { return 0.5; });
+  return extract(mask, [](std::uint8_t x) { return std::uint8_t(x != 0); }, [](int, int, int, int) { return 0.5; });
 }
 
 }  // namespace pm::geo

@@ -164,6 +164,17 @@ int digital_components(const Mask& m) {
   return count;
 }
 
+// Naive count of grid edges (of the padded grid) between an inside and an outside voxel.
+long crossed_edges(const Mask& m) {
+  auto in = [&](int i, int j, int k) { return m.contains(i, j, k) && m.at(i, j, k) != 0; };
+  long n = 0;
+  for (int k = -1; k <= m.dims[2]; ++k)
+    for (int j = -1; j <= m.dims[1]; ++j)
+      for (int i = -1; i <= m.dims[0]; ++i)
+        n += (in(i, j, k) != in(i + 1, j, k)) + (in(i, j, k) != in(i, j + 1, k)) + (in(i, j, k) != in(i, j, k + 1));
+  return n;
+}
+
 }  // namespace
 
 TEST_CASE("marching_cubes: sphere SDF is a closed outward genus-0 surface") {
@@ -221,6 +232,16 @@ TEST_CASE("marching_cubes: random masks are closed, oriented manifolds with the 
     REQUIRE(t.closed_oriented);
     REQUIRE(t.vertex_manifold);
     REQUIRE(t.all_used);
+    // Welded: one vertex per crossed edge, at its midpoint (integer + 0.5 on exactly one axis).
+    REQUIRE(m.V.rows() == crossed_edges(mask));
+    bool midpoints = true;
+    for (int v = 0; v < m.V.rows(); ++v) {
+      const Eigen::Vector3d twice = 2.0 * m.V.row(v).transpose();
+      int odd = 0;
+      for (int a = 0; a < 3; ++a) odd += static_cast<long>(std::lround(twice[a])) % 2 != 0;
+      midpoints = midpoints && (twice - twice.array().round().matrix()).norm() < 1e-12 && odd == 1;
+    }
+    REQUIRE(midpoints);
     // Shells: inside 6-components and outside 18-components alternate in a tree.
     REQUIRE(t.components == digital_components(mask) - 1);
     REQUIRE(t.euler % 2 == 0);
