@@ -2,11 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include <Eigen/Geometry>
 
 #include "common/error.h"
+#include "common/file_io.h"
 #include "common/rng.h"
 #include "geometry/distance_transform.h"
 #include "geometry/marching_cubes.h"
@@ -55,6 +60,37 @@ Eigen::Matrix4d sagittal_affine() {
                             Eigen::Vector3d(5.0, 0.7, 0.7).asDiagonal();
   A.block<3, 1>(0, 3) = Eigen::Vector3d(-20, -15, 4);
   return A;
+}
+
+// Closed and consistently oriented: every directed edge once, and its reverse once.
+bool closed_oriented(const Mesh& m) {
+  std::vector<std::pair<int, int>> d;
+  for (int f = 0; f < m.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) d.push_back({m.F(f, k), m.F(f, (k + 1) % 3)});
+  std::sort(d.begin(), d.end());
+  if (std::adjacent_find(d.begin(), d.end()) != d.end()) return false;
+  for (auto [a, b] : d)
+    if (!std::binary_search(d.begin(), d.end(), std::make_pair(b, a))) return false;
+  return true;
+}
+
+// Minimal private NIfTI-1 reader for the test data: uint8 data, sform affine (the project's
+// reader lives elsewhere).
+Mask read_uint8_sform_nifti(const std::string& path) {
+  const pm::Bytes raw = pm::gunzip(pm::read_file(path), path);
+  REQUIRE(raw.size() >= 352);
+  auto i16 = [&](std::size_t at) { std::int16_t v; std::memcpy(&v, raw.data() + at, 2); return v; };
+  auto f32 = [&](std::size_t at) { float v; std::memcpy(&v, raw.data() + at, 4); return v; };
+  REQUIRE(i16(70) == 2);    // DT_UINT8
+  REQUIRE(i16(254) > 0);    // sform_code
+  Eigen::Matrix4d A = Eigen::Matrix4d::Identity();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) A(r, c) = f32(280 + 16 * r + 4 * c);
+  Mask m({i16(42), i16(44), i16(46)}, A, 0);
+  const std::size_t offset = std::max<std::size_t>(352, static_cast<std::size_t>(f32(108)));
+  REQUIRE(raw.size() >= offset + m.size());
+  std::copy(raw.begin() + offset, raw.begin() + offset + m.size(), m.data.begin());
+  return m;
 }
 
 }  // namespace
@@ -157,4 +193,23 @@ TEST_CASE("interpolate_slices: options, caps and failure modes") {
   CHECK_THROWS_AS(interpolate_slices(mask, {-1, -2, 0.0}), pm::InputError);
   CHECK_THROWS_AS(interpolate_slices(mask, {-1, 0, -1.0}), pm::InputError);
   CHECK_THROWS_AS(interpolate_slices(Mask()), pm::InputError);
+}
+
+TEST_CASE("interpolate_slices: real prostate mask (4 mm slices) gives a closed surface of the right volume") {
+  const Mask mask = read_uint8_sform_nifti(std::string(PELVIMESH_SHARED_DATA_DIR) +
+                                           "/real/masks/msd_prostate_mri_whole.nii.gz");
+  const double voxels = std::count_if(mask.data.begin(), mask.data.end(), [](std::uint8_t v) { return v != 0; }) *
+                        mask.voxel_volume();
+  CHECK(voxels == doctest::Approx(47298.3).epsilon(0.001));  // nibabel: 47.30 mL
+  const Mesh plain = marching_cubes(mask);
+  CHECK(closed_oriented(plain));
+  CHECK(signed_volume(plain) > 0.9 * voxels);
+  CHECK(signed_volume(plain) < voxels);
+  const ScalarField field = interpolate_slices(mask);  // axis 2 (4 mm), factor round(4 / 0.6) = 7
+  CHECK(field.dims[2] == 16 * 7 + 1);
+  const Mesh smooth = marching_cubes(field, 0.0f);
+  CHECK(closed_oriented(smooth));
+  CHECK(signed_volume(smooth) == doctest::Approx(voxels).epsilon(0.1));
+  MESSAGE("prostate: voxels " << voxels << " mm3, plain MC " << signed_volume(plain) << ", interpolated "
+                              << signed_volume(smooth) << " (" << smooth.F.rows() << " faces)");
 }
