@@ -1,4 +1,6 @@
 // Marching cubes throughput on a 256^3 mask of a few ellipsoids, single thread and all threads.
+// Reported: wall time and process CPU time (on a loaded machine compare CPU times); the
+// Mvoxels/s counter is per wall second.
 // The same volume is written to $PELVIMESH_BENCH_VOLUME (default /tmp/pelvimesh_mc_256.raw:
 // raw uint8, i fastest, 256 x 256 x 256, spacing 1) for bench/vtk_flying_edges.py.
 #include <benchmark/benchmark.h>
@@ -50,6 +52,20 @@ void run(benchmark::State& state, int threads) {
       static_cast<double>(mask.size()) * 1e-6 * state.iterations(), benchmark::Counter::kIsRate);
 }
 
+// The scalar-field path (interpolated vertices) on the same volume as 0/1 floats, iso 0.5.
+void BM_marching_cubes_field_1thread(benchmark::State& state) {
+  const pm::geo::Mask& mask = ellipsoids();
+  pm::geo::ScalarField field(mask.dims, mask.voxel_to_world);
+  for (std::size_t i = 0; i < mask.size(); ++i) field.data[i] = mask.data[i] ? 0.0f : 1.0f;
+  pm::ThreadLimit limit(1);
+  for (auto _ : state) {
+    const pm::geo::Mesh m = pm::geo::marching_cubes(field, 0.5f);
+    benchmark::DoNotOptimize(m.V.data());
+  }
+  state.counters["Mvoxels/s"] = benchmark::Counter(
+      static_cast<double>(field.size()) * 1e-6 * state.iterations(), benchmark::Counter::kIsRate);
+}
+
 void BM_marching_cubes_mask_1thread(benchmark::State& state) { run(state, 1); }
 void BM_marching_cubes_mask_all_threads(benchmark::State& state) { run(state, 0); }
 
@@ -57,4 +73,5 @@ void BM_marching_cubes_mask_all_threads(benchmark::State& state) { run(state, 0)
 
 BENCHMARK(BM_marching_cubes_mask_1thread)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
 BENCHMARK(BM_marching_cubes_mask_all_threads)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
+BENCHMARK(BM_marching_cubes_field_1thread)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
 BENCHMARK_MAIN();
