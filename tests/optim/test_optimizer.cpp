@@ -1,0 +1,91 @@
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+#include "autodiff/autodiff.h"
+#include "common/error.h"
+#include "optim/optimizer.h"
+#include "optim/schedule.h"
+
+using namespace pm;
+namespace ad = pm::ad;
+using Md = ad::Matrix<double>;
+
+TEST_CASE("one Adam step equals the hand-computed update") {
+  ad::Parameter<double> p("p", Md::Constant(1, 2, 1.0));
+  p.grad << 0.5, -2.0;
+  optim::Adam<double> adam({&p}, {.lr = 0.1, .beta1 = 0.9, .beta2 = 0.999, .eps = 1e-8});
+  adam.step();
+  // t = 1: m = 0.1 g, v = 0.001 g^2, m_hat = g, v_hat = g^2 -> step = lr * g / (|g| + eps)
+  CHECK(p.value(0, 0) == doctest::Approx(1.0 - 0.1 * 0.5 / (0.5 + 1e-8)).epsilon(1e-14));
+  CHECK(p.value(0, 1) == doctest::Approx(1.0 + 0.1 * 2.0 / (2.0 + 1e-8)).epsilon(1e-14));
+  // t = 2 with a new gradient, computed by hand from the recurrences.
+  p.grad << 1.0, 1.0;
+  adam.step();
+  const double m = 0.9 * 0.05 + 0.1 * 1.0, v = 0.999 * 0.001 * 0.25 + 0.001 * 1.0;
+  const double step = 0.1 * (m / (1 - 0.81)) / (std::sqrt(v / (1 - 0.999 * 0.999)) + 1e-8);
+  CHECK(p.value(0, 0) == doctest::Approx(1.0 - 0.1 * 0.5 / (0.5 + 1e-8) - step).epsilon(1e-12));
+}
+
+TEST_CASE("SGD with momentum follows the recurrence v = mu v + g, p -= lr v") {
+  ad::Parameter<double> p("p", Md::Constant(1, 1, 0.0));
+  optim::Sgd<double> sgd({&p}, {.lr = 0.5, .momentum = 0.9});
+  p.grad(0, 0) = 1.0;
+  sgd.step();
+  CHECK(p.value(0, 0) == doctest::Approx(-0.5));
+  sgd.step();  // v = 1.9
+  CHECK(p.value(0, 0) == doctest::Approx(-0.5 - 0.95));
+  CHECK_THROWS_AS(optim::Sgd<double>({&p}, {.lr = 0.1, .momentum = 1.0}), InputError);
+}
+
+TEST_CASE("Adam and SGD converge on an ill-conditioned quadratic through the tape") {
+  Md target(1, 3);
+  target << 1.0, -2.0, 0.5;
+  Md scale(1, 3);
+  scale << 1.0, 10.0, 0.1;
+  auto run = [&](auto& opt, ad::Parameter<double>& x, int steps) {
+    ad::Tape<double> tape;
+    for (int i = 0; i < steps; ++i) {
+      tape.clear();
+      auto d = tape.leaf(x) - tape.constant(target);
+      auto loss = ad::sum(ad::square(d) * tape.constant(scale));
+      opt.zero_grad();
+      tape.backward(loss);
+      opt.step();
+    }
+    return (x.value - target).norm();
+  };
+  ad::Parameter<double> xa("x", Md::Zero(1, 3));
+  optim::Adam<double> adam({&xa}, {.lr = 0.05});
+  CHECK(run(adam, xa, 2000) < 1e-4);
+  ad::Parameter<double> xs("x", Md::Zero(1, 3));
+  optim::Sgd<double> sgd({&xs}, {.lr = 0.04, .momentum = 0.9});
+  CHECK(run(sgd, xs, 3000) < 1e-4);
+}
+
+TEST_CASE("gradient clipping scales to the maximum global norm") {
+  ad::Parameter<double> a("a", Md::Zero(1, 2)), b("b", Md::Zero(1, 1));
+  a.grad << 3.0, 0.0;
+  b.grad << 4.0;
+  CHECK(optim::clip_grad_norm<double>({&a, &b}, 1.0) == doctest::Approx(5.0));
+  CHECK(a.grad(0, 0) == doctest::Approx(0.6));
+  CHECK(b.grad(0, 0) == doctest::Approx(0.8));
+  CHECK(optim::clip_grad_norm<double>({&a, &b}, 10.0) == doctest::Approx(1.0));
+  CHECK(a.grad(0, 0) == doctest::Approx(0.6));
+}
+
+TEST_CASE("learning-rate schedules") {
+  optim::StepSchedule step{.base = 1.0, .step_size = 10, .gamma = 0.5};
+  CHECK(step(0) == 1.0);
+  CHECK(step(9) == 1.0);
+  CHECK(step(10) == 0.5);
+  CHECK(step(25) == 0.25);
+  optim::CosineSchedule cos{.base = 1.0, .min = 0.1, .total = 100, .warmup = 10};
+  CHECK(cos(0) == doctest::Approx(0.1));
+  CHECK(cos(9) == doctest::Approx(1.0));
+  CHECK(cos(10) == doctest::Approx(1.0));
+  CHECK(cos(55) == doctest::Approx(0.55));
+  CHECK(cos(100) == doctest::Approx(0.1));
+  CHECK(cos(1000) == doctest::Approx(0.1));
+  for (long t = 11; t < 100; ++t) CHECK(cos(t) <= cos(t - 1));
+}
