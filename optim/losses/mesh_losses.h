@@ -1,0 +1,51 @@
+// The differentiable mesh losses of the objective (paper eq. 4-8, ../shared/METHOD.md §4), one
+// implementation each, on autodiff tensors; the same functions serve the cold-start fit, network
+// training (stage 2) and inference refinement. All terms are means, in the units of V.
+//
+//   V          #V x 3 vertex positions on the tape
+//   structure  connectivity (MeshStructure), off the tape
+// Empty inputs: a mesh always has faces and edges (MeshStructure refuses empty F); a point set
+// may not be empty (chamfer_loss throws ShapeError).
+#pragma once
+
+#include "autodiff/autodiff.h"
+#include "optim/losses/mesh_structure.h"
+
+namespace pm::optim {
+
+// Points on the mesh surface: P_s = w_s0 V[F(f_s,0)] + w_s1 V[F(f_s,1)] + w_s2 V[F(f_s,2)],
+// differentiable in V through the fixed barycentric weights (#S x 3, off the tape).
+template <class T>
+ad::Tensor<T> surface_points(const ad::Tensor<T>& V, const MeshStructure& structure, ad::IndexSpan face,
+                             const ad::Matrix<T>& bary);
+
+// Unit face normals by the right-hand rule over F's corners: #F x 3.
+template <class T>
+ad::Tensor<T> face_normals(const ad::Tensor<T>& V, const MeshStructure& structure);
+
+// Symmetric squared chamfer (eq. 8): mean_p |p - Q[p_to_q[p]]|^2 + mean_q |q - P[q_to_p[q]]|^2.
+// The matches are nearest neighbours found off the tape (geo::PointGrid or the KD-tree); only
+// the distances are differentiated. Either point set may be a constant.
+template <class T>
+ad::Tensor<T> chamfer_loss(const ad::Tensor<T>& P, const ad::Tensor<T>& Q, ad::IndexSpan p_to_q,
+                           ad::IndexSpan q_to_p);
+
+// Edge-length regulariser (eq. 4): mean over edges of (|e| - mean |e|)^2.
+template <class T>
+ad::Tensor<T> edge_loss(const ad::Tensor<T>& V, const MeshStructure& structure);
+
+// Uniform Laplacian smoothness (eq. 5): mean over vertices of |v_i - mean of its one-ring|^2.
+template <class T>
+ad::Tensor<T> laplacian_loss(const ad::Tensor<T>& V, const MeshStructure& structure);
+
+// Normal alignment (eq. 6): mean over faces of 1 - <n_f, n_gt_f>, n_gt_f (#F x 3, unit, off the
+// tape) the normal of the target point nearest to the face centroid.
+template <class T>
+ad::Tensor<T> normal_loss(const ad::Tensor<T>& V, const MeshStructure& structure, const ad::Matrix<T>& target_normals);
+
+// Normal consistency (optional regulariser, as PyTorch3D's): mean over interior edges of
+// 1 - <n_f, n_g> for the two faces f, g of the edge.
+template <class T>
+ad::Tensor<T> normal_consistency_loss(const ad::Tensor<T>& V, const MeshStructure& structure);
+
+}  // namespace pm::optim

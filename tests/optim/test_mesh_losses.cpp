@@ -1,0 +1,133 @@
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <set>
+
+#include "common/error.h"
+#include "optim/losses/mesh_losses.h"
+#include "tests/support/gradcheck.h"
+
+using namespace pm;
+using namespace pm::test;
+namespace ad = pm::ad;
+
+namespace {
+
+// A jittered octahedron: 6 vertices, 8 faces, CCW outward.
+struct Octahedron {
+  Md V;
+  geo::MatX3i F;
+  Octahedron() : V(6, 3), F(8, 3) {
+    V << 1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1;
+    F << 0, 2, 4, 2, 1, 4, 1, 3, 4, 3, 0, 4, 2, 0, 5, 1, 2, 5, 3, 1, 5, 0, 3, 5;
+    Rng rng(71);
+    V += 0.1 * random_matrix(6, 3, rng);
+  }
+};
+
+Eigen::RowVector3d face_normal(const Md& V, const geo::MatX3i& F, int f) {
+  const Eigen::RowVector3d a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
+  return (b - a).cross(c - a).normalized();
+}
+
+}  // namespace
+
+TEST_CASE("mesh structure of an octahedron") {
+  Octahedron o;
+  const auto s = optim::MeshStructure::from_faces(o.F, 6);
+  CHECK(s.edge_a.size() == 12);
+  CHECK(s.ring_vertex.size() == 24);  // every vertex has 4 neighbours
+  CHECK(s.face_pair_a.size() == 12);  // closed: every edge is interior
+  CHECK_THROWS_AS(optim::MeshStructure::from_faces(o.F, 5), InputError);
+}
+
+TEST_CASE("each mesh loss equals its naive loop and is gradient-checked") {
+  Octahedron o;
+  const auto s = optim::MeshStructure::from_faces(o.F, 6);
+  ad::Tape<double> tape;
+  auto V = tape.constant(o.V);
+
+  // Edge loss, naive.
+  {
+    std::set<std::pair<int, int>> edges;
+    for (int f = 0; f < 8; ++f)
+      for (int k = 0; k < 3; ++k) {
+        int a = o.F(f, k), b = o.F(f, (k + 1) % 3);
+        edges.insert({std::min(a, b), std::max(a, b)});
+      }
+    std::vector<double> len;
+    for (auto [a, b] : edges) len.push_back((o.V.row(a) - o.V.row(b)).norm());
+    double mean = 0, loss = 0;
+    for (double l : len) mean += l / len.size();
+    for (double l : len) loss += (l - mean) * (l - mean) / len.size();
+    CHECK(optim::edge_loss(V, s).item() == doctest::Approx(loss).epsilon(1e-12));
+  }
+  // Laplacian loss, naive.
+  {
+    double loss = 0;
+    for (int i = 0; i < 6; ++i) {
+      std::set<int> ring;
+      for (int f = 0; f < 8; ++f)
+        for (int k = 0; k < 3; ++k)
+          if (o.F(f, k) == i) ring.insert(o.F(f, (k + 1) % 3)), ring.insert(o.F(f, (k + 2) % 3));
+      Eigen::RowVector3d m = Eigen::RowVector3d::Zero();
+      for (int j : ring) m += o.V.row(j) / static_cast<double>(ring.size());
+      loss += (o.V.row(i) - m).squaredNorm() / 6;
+    }
+    CHECK(optim::laplacian_loss(V, s).item() == doctest::Approx(loss).epsilon(1e-12));
+  }
+  // Normal and normal-consistency losses, naive.
+  Rng rng(72);
+  Md target = random_matrix(8, 3, rng);
+  target.rowwise().normalize();
+  {
+    double loss = 0;
+    for (int f = 0; f < 8; ++f) loss += (1 - face_normal(o.V, o.F, f).dot(target.row(f))) / 8;
+    CHECK(optim::normal_loss(V, s, target).item() == doctest::Approx(loss).epsilon(1e-12));
+    double nc = 0;
+    for (std::size_t k = 0; k < s.face_pair_a.size(); ++k)
+      nc += (1 - face_normal(o.V, o.F, s.face_pair_a[k]).dot(face_normal(o.V, o.F, s.face_pair_b[k]))) / 12;
+    CHECK(optim::normal_consistency_loss(V, s).item() == doctest::Approx(nc).epsilon(1e-12));
+  }
+
+  const GradCheckOptions loose{.eps = 1e-6, .rtol = 1e-5, .atol = 1e-8};
+  CHECK_GRADIENT([&](ad::Tape<double>&, const std::vector<TensorD>& in) { return optim::edge_loss(in[0], s); }, {o.V},
+                 loose);
+  CHECK_GRADIENT([&](ad::Tape<double>&, const std::vector<TensorD>& in) { return optim::laplacian_loss(in[0], s); },
+                 {o.V}, loose);
+  CHECK_GRADIENT([&](ad::Tape<double>&, const std::vector<TensorD>& in) { return optim::normal_loss(in[0], s, target); },
+                 {o.V}, loose);
+  CHECK_GRADIENT(
+      [&](ad::Tape<double>&, const std::vector<TensorD>& in) { return optim::normal_consistency_loss(in[0], s); },
+      {o.V}, loose);
+}
+
+TEST_CASE("surface points and chamfer: values against loops, gradients through the barycentric weights") {
+  Octahedron o;
+  const auto s = optim::MeshStructure::from_faces(o.F, 6);
+  Rng rng(73);
+  const std::vector<int> face = {0, 3, 3, 7, 5};
+  Md bary = random_matrix(5, 3, rng, 0.1, 1.0);
+  for (int i = 0; i < 5; ++i) bary.row(i) /= bary.row(i).sum();
+  ad::Tape<double> tape;
+  const Md P = optim::surface_points(tape.constant(o.V), s, face, bary).value();
+  for (int i = 0; i < 5; ++i) {
+    const Eigen::RowVector3d expected = bary(i, 0) * o.V.row(o.F(face[i], 0)) + bary(i, 1) * o.V.row(o.F(face[i], 1)) +
+                                        bary(i, 2) * o.V.row(o.F(face[i], 2));
+    CHECK((P.row(i) - expected).norm() < 1e-15);
+  }
+  CHECK_GRADIENT([&](ad::Tape<double>&, const std::vector<TensorD>& in) { return optim::surface_points(in[0], s, face, bary); },
+                 {o.V});
+
+  const Md Q = random_matrix(4, 3, rng);
+  const std::vector<int> p_to_q = {1, 0, 3, 3, 2}, q_to_p = {4, 4, 0, 1};
+  double expected = 0;
+  for (int i = 0; i < 5; ++i) expected += (P.row(i) - Q.row(p_to_q[i])).squaredNorm() / 5;
+  for (int j = 0; j < 4; ++j) expected += (Q.row(j) - P.row(q_to_p[j])).squaredNorm() / 4;
+  CHECK(optim::chamfer_loss(tape.constant(P), tape.constant(Q), p_to_q, q_to_p).item() ==
+        doctest::Approx(expected).epsilon(1e-13));
+  CHECK_GRADIENT([&](ad::Tape<double>&, const std::vector<TensorD>& in) {
+    return optim::chamfer_loss(optim::surface_points(in[0], s, face, bary), in[1], p_to_q, q_to_p);
+  }, {o.V, Q});
+  CHECK_THROWS_AS(optim::chamfer_loss(tape.constant(Md(0, 3)), tape.constant(Q), {}, q_to_p), ad::ShapeError);
+}
