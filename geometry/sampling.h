@@ -1,0 +1,55 @@
+// Area-uniform random points on a triangle surface, with the barycentric weights that make them
+// differentiable with respect to the vertices.
+//
+//   V  #V x 3 positions, F  #F x 3 vertex indices.
+//   A sample s lies on face f = face(s) at
+//     points.row(s) = bary(s,0) V.row(F(f,0)) + bary(s,1) V.row(F(f,1)) + bary(s,2) V.row(F(f,2)),
+//   evaluated in exactly that order, with bary >= 0 and summing to 1.
+//   Faces are drawn with probability area / total area (cumulative-area table + binary search),
+//   and points uniformly inside a face by the square-root trick
+//     w0 = 1 - sqrt(r1), w1 = sqrt(r1) (1 - r2), w2 = sqrt(r1) r2,   r1, r2 ~ U[0, 1).
+//   Zero-area faces are never drawn. The stream of pm::Rng draws is fixed (face, then r1, r2 per
+//   sample), so the same seed gives the same samples.
+// Throws InputError if n < 0, an index is out of range, or the total area is zero.
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "common/rng.h"
+#include "geometry/mesh.h"
+
+namespace pm::geo {
+
+struct SurfaceSamples {
+  MatX3d points;         // #n x 3
+  Eigen::VectorXi face;  // #n, the face each sample lies on
+  MatX3d bary;           // #n x 3 barycentric weights (w0, w1, w2) of F(face, 0..2)
+};
+
+// The per-face area CDF, built once per V and reused for every draw.
+class AreaSampler {
+public:
+  AreaSampler() = default;
+  AreaSampler(const MatX3d& V, const MatX3i& F) { build(V, F); }
+
+  // Copies V and F and builds the cumulative-area table; O(#F).
+  void build(const MatX3d& V, const MatX3i& F);
+  SurfaceSamples sample(int n, Rng& rng) const;
+  double total_area() const { return cdf_.empty() ? 0.0 : cdf_.back(); }
+
+private:
+  MatX3d V_;
+  MatX3i F_;
+  std::vector<double> cdf_;  // cdf_[f] = area of faces 0..f
+  int last_face_ = -1;       // the last face of positive area (guards rounding at the top)
+};
+
+// One-shot: AreaSampler(V, F).sample(n, rng).
+SurfaceSamples sample_surface(const MatX3d& V, const MatX3i& F, int n, Rng& rng);
+
+// Unit normal (right-hand rule over F's corner order) of the face under each sample; #n x 3.
+MatX3d sample_normals(const MatX3d& V, const MatX3i& F, const SurfaceSamples& samples);
+
+}  // namespace pm::geo
