@@ -87,8 +87,9 @@ struct KdTreeT<Scalar>::Impl {
   using Adaptor = MatrixAdaptor<Scalar>;
   using Index = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<Scalar, Adaptor, Scalar>, Adaptor, 3>;
 
+  // Leaf size 16: fastest of 6 / 10 / 16 / 24 for build + 5000 1-NN over 5000 points.
   explicit Impl(const Points* points)
-      : adaptor{points}, index(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(10)) {}
+      : adaptor{points}, index(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16)) {}
 
   void check_query(int k) const {
     if (adaptor.points->rows() == 0) throw InputError("KdTree: query of an empty point set");

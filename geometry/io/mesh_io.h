@@ -15,6 +15,7 @@
 #pragma once
 
 #include <cstdint>
+#include <cstring>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -78,7 +79,7 @@ public:
     pos_ += sizeof(T);
     T value;
     static_assert(sizeof(value) == sizeof(b));
-    __builtin_memcpy(&value, b, sizeof(T));
+    std::memcpy(&value, b, sizeof(T));
     return value;
   }
   void need(std::size_t n) const;
@@ -110,7 +111,7 @@ void append_format(Bytes& out, const char* format, ...) __attribute__((format(pr
 template <class T>
 void append_binary(Bytes& out, T value, bool big_endian) {
   unsigned char b[sizeof(T)];
-  __builtin_memcpy(b, &value, sizeof(T));
+  std::memcpy(b, &value, sizeof(T));
   for (std::size_t i = 0; i < sizeof(T); ++i) out.push_back(b[big_endian ? sizeof(T) - 1 - i : i]);
 }
 
