@@ -308,3 +308,38 @@ TEST_CASE("VTK 5.1 OFFSETS/CONNECTIVITY polygons, METADATA and trailing data") {
   CHECK(m.F == expected);
   CHECK(m.V(2, 1) == 1.0);
 }
+
+TEST_CASE("randomly corrupted files either read or throw FileError") {
+  const Mesh mesh = jittered_sphere(13);
+  using Reader = Mesh (*)(const Bytes&, const std::string&);
+  const std::vector<std::pair<Bytes, Reader>> files = {
+      {write_stl(mesh, MeshEncoding::binary), &read_stl}, {write_stl(mesh, MeshEncoding::ascii), &read_stl},
+      {write_obj(mesh), &read_obj},
+      {write_ply(mesh, MeshEncoding::binary), &read_ply}, {write_ply(mesh, MeshEncoding::ascii), &read_ply},
+      {write_off(mesh), &read_off},
+      {write_vtk(mesh, MeshEncoding::binary), &read_vtk}, {write_vtk(mesh, MeshEncoding::ascii), &read_vtk}};
+  Rng rng(17);
+  int thrown = 0, read = 0;
+  for (const auto& [bytes, reader] : files) {
+    for (int trial = 0; trial < 300; ++trial) {
+      Bytes b = bytes;
+      // Corrupt a few bytes, biased towards the header where counts and types live.
+      const int flips = 1 + static_cast<int>(rng.below(4));
+      for (int k = 0; k < flips; ++k) {
+        const std::size_t limit = rng.below(2) ? std::min<std::size_t>(b.size(), 300) : b.size();
+        b[rng.below(limit)] = static_cast<std::uint8_t>(rng.below(256));
+      }
+      try {
+        const Mesh m = reader(b, "fuzz");
+        CHECK(m.V.allFinite());
+        CHECK(m.F.minCoeff() >= 0);
+        CHECK(m.F.maxCoeff() < m.V.rows());
+        ++read;
+      } catch (const FileError&) {
+        ++thrown;
+      }
+    }
+  }
+  CHECK(thrown > 100);
+  CHECK(read > 100);
+}
