@@ -117,6 +117,11 @@ KdTreeT<Scalar>::KdTreeT(const Points& points) : impl_(std::make_unique<Impl>(&p
 
 template <class Scalar>
 KdTreeT<Scalar>::~KdTreeT() = default;
+// Impl lives on the heap, so nanoflann's reference to its adaptor survives a move.
+template <class Scalar>
+KdTreeT<Scalar>::KdTreeT(KdTreeT&&) noexcept = default;
+template <class Scalar>
+KdTreeT<Scalar>& KdTreeT<Scalar>::operator=(KdTreeT&&) noexcept = default;
 
 template <class Scalar>
 void KdTreeT<Scalar>::rebuild() { impl_->index.buildIndex(); }

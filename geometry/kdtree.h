@@ -47,6 +47,8 @@ public:
 
   explicit KdTreeT(const Points& points);
   ~KdTreeT();
+  KdTreeT(KdTreeT&&) noexcept;
+  KdTreeT& operator=(KdTreeT&&) noexcept;
   KdTreeT(const KdTreeT&) = delete;
   KdTreeT& operator=(const KdTreeT&) = delete;
 

@@ -29,7 +29,7 @@ void AreaSampler::build(const MatX3d& V, const MatX3i& F) {
 
 SurfaceSamples AreaSampler::sample(int n, Rng& rng) const {
   if (n < 0) throw InputError("sample_surface: n must be >= 0, got " + std::to_string(n));
-  PELVIMESH_ASSERT(last_face_ >= 0);
+  if (last_face_ < 0) throw InputError("AreaSampler: sample() before a successful build()");
   SurfaceSamples s;
   s.points.resize(n, 3);
   s.face.resize(n);

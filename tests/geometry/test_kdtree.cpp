@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <numeric>
+#include <utility>
 #include <vector>
 
 #include "common/error.h"
@@ -91,7 +92,8 @@ TEST_CASE("KdTree 1-NN and k-NN equal brute force, ties to the lowest index (dou
 TEST_CASE("KdTree batch queries are thread-count independent; rebuild follows moved points") {
   MatX3d P = random_points<MatX3d>(4000, 3);
   const MatX3d Q = random_points<MatX3d>(3000, 4);
-  KdTree tree(P);
+  KdTree built(P);
+  KdTree tree = std::move(built);  // movable: the index keeps pointing at P
   const auto many = tree.nearest_all(Q);
   const auto many_k = tree.knn_all(Q, 4);
   {

@@ -163,6 +163,7 @@ TEST_CASE("sampling rejects zero area, bad indices and negative counts") {
   V.row(2) << 0, 1, 0;
   CHECK_NOTHROW(sample_surface(V, F, 10, rng));
   CHECK_THROWS_AS(sample_surface(V, F, -1, rng), InputError);
+  CHECK_THROWS_AS(AreaSampler().sample(1, rng), InputError);
   F(0, 2) = 3;
   CHECK_THROWS_AS(sample_surface(V, F, 10, rng), InputError);
 }
