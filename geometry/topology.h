@@ -23,4 +23,8 @@ std::vector<std::vector<int>> vertex_faces(const MatX3i& F, int num_vertices);
 // that edge, or -1 on a boundary edge; for a non-manifold edge, the first other face found.
 MatX3i face_adjacency(const MatX3i& F);
 
+// Face-connected components: faces sharing an edge (any edge, manifold or not) are connected.
+// Returns #F labels in 0..k-1, numbered in order of each component's smallest face index.
+std::vector<int> face_components(const MatX3i& F);
+
 }  // namespace pm::geo
