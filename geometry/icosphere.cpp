@@ -1,5 +1,6 @@
 #include "geometry/icosphere.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <string>

@@ -1,5 +1,6 @@
 #include "geometry/mesh_measures.h"
 
+#include <Eigen/Geometry>
 #include <string>
 
 #include "common/error.h"

@@ -1,5 +1,6 @@
 #include "geometry/mesh_repair.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
 #include <cmath>

@@ -1,5 +1,6 @@
 #include "geometry/self_intersection.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>
