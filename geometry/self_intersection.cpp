@@ -131,15 +131,8 @@ bool has_repeated_index(const Mesh& mesh, int f) {
          mesh.F(f, 0) == mesh.F(f, 2);
 }
 
-bool faces_intersect_unchecked(const Mesh& mesh, int f, int g) {
-  if (has_repeated_index(mesh, f) || has_repeated_index(mesh, g)) return false;
-  Triangle a, b;
-  if (!make_triangle(position(mesh, mesh.F(f, 0)), position(mesh, mesh.F(f, 1)),
-                     position(mesh, mesh.F(f, 2)), a) ||
-      !make_triangle(position(mesh, mesh.F(g, 0)), position(mesh, mesh.F(g, 1)),
-                     position(mesh, mesh.F(g, 2)), b)) {
-    return false;
-  }
+// Faces f and g with their (non-degenerate) triangles a and b.
+bool faces_meet(const Mesh& mesh, int f, const Triangle& a, int g, const Triangle& b) {
   const double tol = pair_tolerance(a, b);
   // Corner ka of f equals corner kb of g?
   int shared = 0, fa[3] = {-1, -1, -1}, gb[3] = {-1, -1, -1};
@@ -172,6 +165,13 @@ bool faces_intersect_unchecked(const Mesh& mesh, int f, int g) {
   const int side_f = sign_with_tolerance(distance_left_of(s, t, a.p[opposite_f], a.n), tol);
   const int side_g = sign_with_tolerance(distance_left_of(s, t, c, a.n), tol);
   return side_f * side_g > 0;
+}
+
+// False for a face that is skipped: a repeated index or zero area.
+bool face_triangle(const Mesh& mesh, int f, Triangle& t) {
+  if (has_repeated_index(mesh, f)) return false;
+  return make_triangle(position(mesh, mesh.F(f, 0)), position(mesh, mesh.F(f, 1)),
+                       position(mesh, mesh.F(f, 2)), t);
 }
 
 // Uniform grid over the face boxes, cells in CSR form (faces ascending in each cell).
@@ -260,13 +260,16 @@ bool faces_intersect(const Mesh& mesh, int f, int g) {
   if (f < 0 || g < 0 || f >= mesh.F.rows() || g >= mesh.F.rows() || f == g) {
     throw InputError("faces_intersect: need two different face indices in [0, #F)");
   }
-  return faces_intersect_unchecked(mesh, f, g);
+  Triangle a, b;
+  if (!face_triangle(mesh, f, a) || !face_triangle(mesh, g, b)) return false;
+  return faces_meet(mesh, f, a, g, b);
 }
 
 std::vector<std::array<int, 2>> self_intersections(const Mesh& mesh) {
   check_faces(mesh, "self_intersections");
   const int nf = static_cast<int>(mesh.F.rows());
   std::vector<Box> boxes(static_cast<size_t>(nf));
+  std::vector<Triangle> tris(static_cast<size_t>(nf));
   for (int f = 0; f < nf; ++f) {
     Box& b = boxes[static_cast<size_t>(f)];
     b.lo = b.hi = position(mesh, mesh.F(f, 0));
@@ -278,7 +281,7 @@ std::vector<std::array<int, 2>> self_intersections(const Mesh& mesh) {
     const double pad = 2.0 * kRelativeTolerance * (b.hi - b.lo).maxCoeff();
     b.lo.array() -= pad;
     b.hi.array() += pad;
-    b.valid = !has_repeated_index(mesh, f);
+    b.valid = face_triangle(mesh, f, tris[static_cast<size_t>(f)]);
   }
   const FaceGrid grid = build_grid(boxes);
 
@@ -301,7 +304,9 @@ std::vector<std::array<int, 2>> self_intersections(const Mesh& mesh) {
               if ((bf.lo.array() > bg.hi.array()).any() || (bg.lo.array() > bf.hi.array()).any()) continue;
               // Test each pair once: in the cell holding the low corner of the boxes' overlap.
               if (grid.linear(grid.cell_of(bf.lo.cwiseMax(bg.lo))) != cell) continue;
-              if (faces_intersect_unchecked(mesh, f, g)) out.push_back(g);
+              if (faces_meet(mesh, f, tris[static_cast<size_t>(f)], g, tris[static_cast<size_t>(g)])) {
+                out.push_back(g);
+              }
             }
           }
       std::sort(out.begin(), out.end());

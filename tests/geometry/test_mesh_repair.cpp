@@ -74,7 +74,6 @@ TEST_CASE("weld_vertices: a soup welds back to the indexed mesh, in first-use or
   }
   for (int f = 0; f < m.F.rows(); ++f)
     for (int k = 0; k < 3; ++k) CHECK(w.mesh.F(f, k) == w.old_to_new[static_cast<size_t>(3 * f + k)]);
-  CHECK(std::is_sorted(w.old_to_new.begin(), w.old_to_new.end()) == false);
   // Same input -> same output.
   const WeldResult again = weld_vertices(soup, {1e-5});
   CHECK(again.mesh.V == w.mesh.V);

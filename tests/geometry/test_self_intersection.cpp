@@ -1,8 +1,11 @@
+#include <Eigen/Geometry>
 #include <doctest/doctest.h>
 
 #include <chrono>
 #include <cstdint>
 #include <cstring>
+#include <vector>
+#include <algorithm>
 #include <fstream>
 #include <iterator>
 #include <string>
@@ -63,7 +66,53 @@ Mesh two_triangles(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d, c
   return m;
 }
 
+// Independent reference: the separating axis theorem. Two closed triangles are disjoint iff
+// their projections on some axis are disjoint; the axes to try are both normals, the 9 edge
+// cross products and (for coplanar pairs) the in-plane edge normals.
+bool sat_intersect(const std::array<Vec3, 3>& p, const std::array<Vec3, 3>& q) {
+  const Vec3 np = (p[1] - p[0]).cross(p[2] - p[0]), nq = (q[1] - q[0]).cross(q[2] - q[0]);
+  std::vector<Vec3> axes{np, nq};
+  for (int i = 0; i < 3; ++i) {
+    const Vec3 ep = p[(i + 1) % 3] - p[i], eq = q[(i + 1) % 3] - q[i];
+    axes.push_back(np.cross(ep));
+    axes.push_back(nq.cross(eq));
+    for (int j = 0; j < 3; ++j) axes.push_back(ep.cross(q[(j + 1) % 3] - q[j]));
+  }
+  for (const Vec3& axis : axes) {
+    if (axis.norm() < 1e-12) continue;
+    double plo = 1e300, phi = -1e300, qlo = 1e300, qhi = -1e300;
+    for (int k = 0; k < 3; ++k) {
+      plo = std::min(plo, axis.dot(p[k]));
+      phi = std::max(phi, axis.dot(p[k]));
+      qlo = std::min(qlo, axis.dot(q[k]));
+      qhi = std::max(qhi, axis.dot(q[k]));
+    }
+    if (phi < qlo || qhi < plo) return false;
+  }
+  return true;
+}
+
 }  // namespace
+
+TEST_CASE("triangles_intersect: agrees with the separating axis theorem on random pairs") {
+  pm::Rng rng(11);
+  int hits = 0, coplanar_hits = 0;
+  for (int trial = 0; trial < 4000; ++trial) {
+    const bool coplanar = trial % 2 == 1;
+    std::array<Vec3, 3> p, q;
+    for (auto* t : {&p, &q})
+      for (Vec3& x : *t) x = Vec3(rng.uniform(), rng.uniform(), coplanar ? 0.25 : rng.uniform());
+    const bool expected = sat_intersect(p, q);
+    CHECK(triangles_intersect(p[0], p[1], p[2], q[0], q[1], q[2]) == expected);
+    CHECK(triangles_intersect(q[0], q[2], q[1], p[1], p[0], p[2]) == expected);  // order-free
+    (coplanar ? coplanar_hits : hits) += expected;
+  }
+  // Both outcomes occur often in both families, so the comparison is not vacuous.
+  CHECK(hits > 300);
+  CHECK(hits < 1700);
+  CHECK(coplanar_hits > 300);
+  CHECK(coplanar_hits < 1700);
+}
 
 TEST_CASE("triangles_intersect: basic configurations") {
   const Vec3 a(0, 0, 0), b(1, 0, 0), c(0, 1, 0);

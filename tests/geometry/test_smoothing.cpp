@@ -2,7 +2,9 @@
 #include <Eigen/Geometry>
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "common/error.h"
 #include "common/rng.h"
@@ -44,10 +46,27 @@ Mesh noisy_sphere(int level, double noise, std::uint64_t seed) {
   return m;
 }
 
+// Plain loops instead of Eigen reductions over dynamic matrices: those trip a false
+// -Wmaybe-uninitialized in GCC 12's AVX-512 headers under -march=native.
+double max_abs(const Eigen::MatrixXd& X) {
+  double m = 0.0;
+  for (Eigen::Index i = 0; i < X.size(); ++i) m = std::max(m, std::abs(X.data()[i]));
+  return m;
+}
+
 double radius_variance(const Mesh& m) {
-  const Eigen::RowVector3d c = m.V.colwise().mean();
-  const Eigen::ArrayXd r = (m.V.rowwise() - c).rowwise().norm().array();
-  return (r - r.mean()).square().mean();
+  Eigen::RowVector3d c = Eigen::RowVector3d::Zero();
+  for (Eigen::Index v = 0; v < m.V.rows(); ++v) c += m.V.row(v);
+  c /= static_cast<double>(m.V.rows());
+  std::vector<double> r;
+  double mean = 0.0;
+  for (Eigen::Index v = 0; v < m.V.rows(); ++v) {
+    r.push_back((m.V.row(v) - c).norm());
+    mean += r.back() / static_cast<double>(m.V.rows());
+  }
+  double var = 0.0;
+  for (double x : r) var += (x - mean) * (x - mean) / static_cast<double>(r.size());
+  return var;
 }
 
 }  // namespace
@@ -56,10 +75,10 @@ TEST_CASE("uniform_laplacian: L 1 = 0, L V = the Laplacian coordinates") {
   const Mesh m = noisy_sphere(3, 0.05, 1);
   const auto L = uniform_laplacian(m.F, static_cast<int>(m.V.rows()));
   const Eigen::VectorXd ones = Eigen::VectorXd::Ones(m.V.rows());
-  CHECK((L * ones).cwiseAbs().maxCoeff() < 1e-12);
+  CHECK(max_abs(L * ones) < 1e-12);
   const MatX3d LV = L * m.V;
   const MatX3d delta = uniform_laplacian_coordinates(m);
-  CHECK((LV - delta).cwiseAbs().maxCoeff() < 1e-12);
+  CHECK(max_abs(LV - delta) < 1e-12);
   // Naive: v_i minus the mean of the distinct neighbours, scanned from the faces.
   const int i = 17;
   std::vector<int> nb;
@@ -95,8 +114,8 @@ TEST_CASE("smoothing: a flat patch stays in its plane") {
   for (const Mesh& s : {laplacian_smooth(m), taubin_smooth(m), hc_smooth(m)}) {
     CHECK(s.F == m.F);
     REQUIRE(s.V.rows() == m.V.rows());
-    CHECK(((s.V.rowwise() - origin.transpose()) * n).cwiseAbs().maxCoeff() < 1e-9);
-    CHECK((s.V - m.V).norm() > 1e-3);  // it did move, within the plane
+    CHECK(max_abs((s.V.rowwise() - origin.transpose()) * n) < 1e-9);
+    CHECK(max_abs(s.V - m.V) > 1e-3);  // it did move, within the plane
   }
 }
 
