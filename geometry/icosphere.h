@@ -24,6 +24,11 @@ inline constexpr int kMaxIcosphereLevel = 7;
 // The icosphere of one level.
 Mesh icosphere(int level);
 
+// One level on its own, for callers that hand a single level around.
+struct IcosphereLevel {
+  Mesh mesh;
+};
+
 // Levels 0..max_level and the maps between consecutive levels. For l in 0..max_level-1
 // (coarse level l, fine level l+1):
 //   parents[l][v]  for every vertex v of level l+1 its two parent vertices in level l: the

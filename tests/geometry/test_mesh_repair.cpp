@@ -210,13 +210,28 @@ TEST_CASE("keep_largest_component and the full repair pipeline") {
   CHECK(signed_volume(r.mesh) == doctest::Approx(signed_volume(big)));
 }
 
-TEST_CASE("repair_mesh: the real bladder STL soup becomes FE-ready") {
-  const Mesh soup = read_binary_stl_soup(std::string(PELVIMESH_SHARED_DATA_DIR) + "/real/meshes/hra_male_bladder.stl");
-  CHECK(!check_mesh(soup).fe_ready());
-  const RepairResult r = repair_mesh(soup, {1e-6, 1e-10});
-  const MeshReport rep = check_mesh(r.mesh);
-  INFO(rep.summary());
-  CHECK(r.mesh.V.rows() == 2332);
-  CHECK(rep.fe_ready());
-  CHECK(rep.signed_volume / 1000.0 == doctest::Approx(73.0).epsilon(0.02));  // README: 73 mL
+TEST_CASE("repair_mesh: the real organ STL soups become FE-ready") {
+  struct Case {
+    const char* file;
+    int vertices;
+    double millilitres;  // from the data README
+  };
+  for (const Case& c : {Case{"hra_male_bladder.stl", 2332, 73.0}, Case{"hra_female_uterus.stl", 7502, 24.8},
+                        Case{"hra_male_rectum.stl", 572, 146.0}}) {
+    const Mesh soup = read_binary_stl_soup(std::string(PELVIMESH_SHARED_DATA_DIR) + "/real/meshes/" + c.file);
+    CHECK(!check_mesh(soup).fe_ready());
+    const RepairResult r = repair_mesh(soup, {1e-6, 1e-10});
+    const MeshReport rep = check_mesh(r.mesh);
+    INFO(c.file << ": " << rep.summary());
+    CHECK(r.mesh.V.rows() == c.vertices);
+    CHECK(rep.fe_ready());
+    CHECK(rep.signed_volume / 1000.0 == doctest::Approx(c.millilitres).epsilon(0.01));
+  }
+}
+
+TEST_CASE("repair steps accept an empty mesh") {
+  const RepairResult r = repair_mesh(Mesh{});
+  CHECK(r.mesh.V.rows() == 0);
+  CHECK(r.mesh.F.rows() == 0);
+  CHECK(!check_mesh(Mesh{}).fe_ready());
 }

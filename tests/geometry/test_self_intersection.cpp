@@ -237,3 +237,13 @@ TEST_CASE("self_intersections: 1 thread and all threads agree; timing on 20480 f
   bad.F(5, 1) = -2;
   CHECK_THROWS_AS(self_intersections(bad), pm::InputError);
 }
+
+TEST_CASE("self_intersections: empty and degenerate-only meshes give no pairs") {
+  CHECK(self_intersections(Mesh{}).empty());
+  Mesh m;
+  m.V.resize(3, 3);
+  m.V << 0, 0, 0, 1, 0, 0, 2, 0, 0;
+  m.F.resize(3, 3);
+  m.F << 0, 1, 2, 0, 0, 1, 2, 1, 0;  // collinear, repeated index, collinear again
+  CHECK(self_intersections(m).empty());
+}
