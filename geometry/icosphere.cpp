@@ -45,8 +45,10 @@ Mesh icosahedron() {
       for (int c = b + 1; c < 12; ++c) {
         if (!is_edge(a, b) || !is_edge(b, c) || !is_edge(a, c)) continue;
         const Eigen::Vector3d pa = m.V.row(a), pb = m.V.row(b), pc = m.V.row(c);
-        if ((pb - pa).cross(pc - pa).dot(pa) > 0) faces.push_back({a, b, c});
-        else faces.push_back({a, c, b});
+        if ((pb - pa).cross(pc - pa).dot(pa) > 0)
+          faces.push_back({a, b, c});
+        else
+          faces.push_back({a, c, b});
       }
     }
   }
@@ -84,8 +86,10 @@ Subdivision subdivide(const Mesh& coarse) {
     while (lo < hi) {
       const Eigen::Index mid = (lo + hi) / 2;
       const std::array<int, 2> row{E(mid, 0), E(mid, 1)};
-      if (row < key) lo = mid + 1;
-      else hi = mid;
+      if (row < key)
+        lo = mid + 1;
+      else
+        hi = mid;
     }
     PELVIMESH_ASSERT(lo < E.rows() && E(lo, 0) == key[0] && E(lo, 1) == key[1]);
     return static_cast<int>(nv + lo);

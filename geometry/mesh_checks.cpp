@@ -16,7 +16,9 @@ namespace {
 
 struct EdgeUse {
   int a, b, face;  // a < b
-  bool operator<(const EdgeUse& o) const { return std::tie(a, b, face) < std::tie(o.a, o.b, o.face); }
+  bool operator<(const EdgeUse& o) const {
+    return std::tie(a, b, face) < std::tie(o.a, o.b, o.face);
+  }
 };
 
 // Faces around vertex v linked when they share an edge (v, w): one group = one fan.
@@ -75,7 +77,8 @@ std::vector<int> duplicate_faces(const MatX3i& F) {
   std::sort(keys.begin(), keys.end());
   std::vector<int> out;
   for (size_t i = 1; i < keys.size(); ++i) {
-    if (keys[i][0] == keys[i - 1][0] && keys[i][1] == keys[i - 1][1] && keys[i][2] == keys[i - 1][2]) {
+    if (keys[i][0] == keys[i - 1][0] && keys[i][1] == keys[i - 1][1] &&
+        keys[i][2] == keys[i - 1][2]) {
       out.push_back(keys[i][3]);  // the later face of an equal run (sorted by face within it)
     }
   }
@@ -156,7 +159,8 @@ MeshReport check_mesh(const Mesh& mesh, const MeshCheckOptions& options) {
 
   r.signed_volume = signed_volume(mesh);
   r.outward = r.signed_volume > 0.0;
-  r.degenerate_faces = static_cast<int>(degenerate_faces(mesh, options.degenerate_relative_area).size());
+  r.degenerate_faces =
+      static_cast<int>(degenerate_faces(mesh, options.degenerate_relative_area).size());
   r.duplicate_faces = static_cast<int>(duplicate_faces(F).size());
   r.self_intersections = self_intersections(mesh);
   return r;
@@ -176,8 +180,8 @@ std::string MeshReport::summary() const {
             ? " manifold"
             : " non-manifold (" + std::to_string(non_manifold_edges) + " edges, " +
                   std::to_string(non_manifold_vertices) + " vertices)");
-  s << " | " << components << (components == 1 ? " component" : " components") << " genus "
-    << genus << " chi " << euler_characteristic << " | ";
+  s << " | " << components << (components == 1 ? " component" : " components") << " genus " << genus
+    << " chi " << euler_characteristic << " | ";
   s << (consistently_oriented ? "consistent" : "inconsistent") << ' '
     << (outward ? "outward" : "inward") << " vol " << signed_volume << " | ";
   s << degenerate_faces << " degenerate " << duplicate_faces << " duplicate "

@@ -101,7 +101,8 @@ Eigen::VectorXd edge_lengths(const Mesh& mesh) {
   check_faces(mesh, "edge_lengths");
   const MatX2i E = unique_edges(mesh.F);
   Eigen::VectorXd len(E.rows());
-  for (Eigen::Index e = 0; e < E.rows(); ++e) len(e) = (mesh.V.row(E(e, 0)) - mesh.V.row(E(e, 1))).norm();
+  for (Eigen::Index e = 0; e < E.rows(); ++e)
+    len(e) = (mesh.V.row(E(e, 0)) - mesh.V.row(E(e, 1))).norm();
   return len;
 }
 

@@ -80,15 +80,18 @@ WeldResult weld_vertices(const Mesh& mesh, const WeldOptions& options) {
         for (std::int64_t dx = -1; dx <= 1; ++dx) {
           const Key lo{k[0] + dx, k[1] + dy, k[2] + dz, -1};
           auto it = std::lower_bound(sorted.begin(), sorted.end(), lo);
-          for (; it != sorted.end() && (*it)[0] == lo[0] && (*it)[1] == lo[1] && (*it)[2] == lo[2]; ++it) {
+          for (; it != sorted.end() && (*it)[0] == lo[0] && (*it)[1] == lo[1] && (*it)[2] == lo[2];
+               ++it) {
             const auto w = static_cast<Eigen::Index>((*it)[3]);
             if (w <= v || out.old_to_new[static_cast<size_t>(w)] >= 0) continue;
-            if ((mesh.V.row(w) - mesh.V.row(v)).norm() <= tol) out.old_to_new[static_cast<size_t>(w)] = id;
+            if ((mesh.V.row(w) - mesh.V.row(v)).norm() <= tol)
+              out.old_to_new[static_cast<size_t>(w)] = id;
           }
         }
   }
   out.mesh.V.resize(static_cast<Eigen::Index>(kept.size()), 3);
-  for (size_t i = 0; i < kept.size(); ++i) out.mesh.V.row(static_cast<Eigen::Index>(i)) = mesh.V.row(kept[i]);
+  for (size_t i = 0; i < kept.size(); ++i)
+    out.mesh.V.row(static_cast<Eigen::Index>(i)) = mesh.V.row(kept[i]);
   out.mesh.F = mesh.F;
   for (Eigen::Index i = 0; i < out.mesh.F.size(); ++i) {
     out.mesh.F.data()[i] = out.old_to_new[static_cast<size_t>(mesh.F.data()[i])];
@@ -180,14 +183,16 @@ OrientResult orient_outward(const Mesh& mesh) {
     }
   }
   for (const auto& [f, g, same] : manifold_edges) {
-    if ((same ^ flip[static_cast<size_t>(f)] ^ flip[static_cast<size_t>(g)]) != 0) ++out.conflicting_edges;
+    if ((same ^ flip[static_cast<size_t>(f)] ^ flip[static_cast<size_t>(g)]) != 0)
+      ++out.conflicting_edges;
   }
   // Outward per component: the sign of its enclosed volume.
   const std::vector<int> comp = face_components(out.mesh.F);
   const int nc = nf > 0 ? *std::max_element(comp.begin(), comp.end()) + 1 : 0;
   std::vector<double> six_volume(static_cast<size_t>(nc), 0.0);
   for (int f = 0; f < nf; ++f) {
-    const Eigen::Vector3d a = out.mesh.V.row(out.mesh.F(f, 0)), b = out.mesh.V.row(out.mesh.F(f, 1)),
+    const Eigen::Vector3d a = out.mesh.V.row(out.mesh.F(f, 0)),
+                          b = out.mesh.V.row(out.mesh.F(f, 1)),
                           c = out.mesh.V.row(out.mesh.F(f, 2));
     six_volume[static_cast<size_t>(comp[static_cast<size_t>(f)])] += a.dot(b.cross(c));
   }
@@ -228,7 +233,8 @@ RepairResult repair_mesh(const Mesh& mesh, const RepairOptions& options) {
   RepairResult out;
   WeldResult welded = weld_vertices(mesh, {options.weld_tolerance});
   out.report.merged_vertices = welded.merged_vertices;
-  FaceRemovalResult degenerate = remove_degenerate_faces(welded.mesh, options.degenerate_relative_area);
+  FaceRemovalResult degenerate =
+      remove_degenerate_faces(welded.mesh, options.degenerate_relative_area);
   out.report.degenerate_faces = degenerate.removed_faces;
   FaceRemovalResult unique = remove_duplicate_faces(degenerate.mesh);
   out.report.duplicate_faces = unique.removed_faces;

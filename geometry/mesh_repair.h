@@ -43,8 +43,8 @@ VertexRemovalResult remove_unreferenced_vertices(const Mesh& mesh);
 struct OrientResult {
   Mesh mesh;
   int flipped_faces = 0;
-  int flipped_components = 0;   // components turned outward after being made consistent
-  int conflicting_edges = 0;    // manifold edges still traversed twice the same way (non-orientable)
+  int flipped_components = 0;  // components turned outward after being made consistent
+  int conflicting_edges = 0;   // manifold edges still traversed twice the same way (non-orientable)
 };
 // Breadth-first over manifold edges (two faces) from the lowest face of each component, flipping
 // faces to agree with their neighbour; then each component with negative signed volume is flipped

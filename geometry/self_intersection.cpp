@@ -236,12 +236,15 @@ FaceGrid build_grid(const std::vector<Box>& boxes) {
   for (const Box& b : boxes) {
     if (b.valid) for_cells(b, [&](int cell) { ++count[static_cast<size_t>(cell) + 1]; });
   }
-  for (int c = 0; c < num_cells; ++c) count[static_cast<size_t>(c) + 1] += count[static_cast<size_t>(c)];
+  for (int c = 0; c < num_cells; ++c)
+    count[static_cast<size_t>(c) + 1] += count[static_cast<size_t>(c)];
   g.start = count;
   g.faces.resize(static_cast<size_t>(count.back()));
   for (size_t f = 0; f < boxes.size(); ++f) {
     if (!boxes[f].valid) continue;
-    for_cells(boxes[f], [&](int cell) { g.faces[static_cast<size_t>(count[static_cast<size_t>(cell)]++)] = int(f); });
+    for_cells(boxes[f], [&](int cell) {
+      g.faces[static_cast<size_t>(count[static_cast<size_t>(cell)]++)] = int(f);
+    });
   }
   return g;
 }
@@ -297,14 +300,17 @@ std::vector<std::array<int, 2>> self_intersections(const Mesh& mesh) {
         for (int y = c0(1); y <= c1(1); ++y)
           for (int x = c0(0); x <= c1(0); ++x) {
             const int cell = grid.linear(Eigen::Vector3i(x, y, z));
-            for (int i = grid.start[static_cast<size_t>(cell)]; i < grid.start[static_cast<size_t>(cell) + 1]; ++i) {
+            for (int i = grid.start[static_cast<size_t>(cell)];
+                 i < grid.start[static_cast<size_t>(cell) + 1]; ++i) {
               const int g = grid.faces[static_cast<size_t>(i)];
               if (g <= f) continue;
               const Box& bg = boxes[static_cast<size_t>(g)];
-              if ((bf.lo.array() > bg.hi.array()).any() || (bg.lo.array() > bf.hi.array()).any()) continue;
+              if ((bf.lo.array() > bg.hi.array()).any() || (bg.lo.array() > bf.hi.array()).any())
+                continue;
               // Test each pair once: in the cell holding the low corner of the boxes' overlap.
               if (grid.linear(grid.cell_of(bf.lo.cwiseMax(bg.lo))) != cell) continue;
-              if (faces_meet(mesh, f, tris[static_cast<size_t>(f)], g, tris[static_cast<size_t>(g)])) {
+              if (faces_meet(mesh, f, tris[static_cast<size_t>(f)], g,
+                             tris[static_cast<size_t>(g)])) {
                 out.push_back(g);
               }
             }

@@ -16,10 +16,9 @@
 // the output does not depend on the thread count.
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "geometry/mesh.h"
 

@@ -48,7 +48,8 @@ void umbrella_step(MatX3d& q, const Rings& rings, double w) { q += w * (ring_mea
 }  // namespace
 
 Mesh laplacian_smooth(const Mesh& mesh, const LaplacianSmoothOptions& options) {
-  require(options.lambda > 0.0 && options.lambda <= 1.0, "laplacian_smooth: lambda must be in (0, 1]");
+  require(options.lambda > 0.0 && options.lambda <= 1.0,
+          "laplacian_smooth: lambda must be in (0, 1]");
   require(options.iterations >= 0, "laplacian_smooth: iterations must be >= 0");
   const Rings rings = one_rings(mesh, "laplacian_smooth");
   Mesh out = mesh;

@@ -66,8 +66,8 @@ std::vector<std::vector<int>> vertex_neighbors(const MatX3i& F, int num_vertices
   check_indices(F, num_vertices, "vertex_neighbors");
   std::vector<std::vector<int>> nb(static_cast<size_t>(num_vertices));
   const MatX2i E = unique_edges(F);
-  // E is sorted, so pushing in row order leaves each list sorted except the lower-index
-  // neighbours of b, which arrive in ascending a as well: both halves are ascending; merge.
+  // Each edge once in both directions, then sort every list (a vertex's list gets its
+  // higher neighbours and its lower ones interleaved otherwise).
   for (Eigen::Index i = 0; i < E.rows(); ++i) {
     nb[static_cast<size_t>(E(i, 0))].push_back(E(i, 1));
     nb[static_cast<size_t>(E(i, 1))].push_back(E(i, 0));

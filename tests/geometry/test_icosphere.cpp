@@ -19,7 +19,8 @@ TEST_CASE("icosphere: counts, unit radius, outward faces") {
     CHECK((m.V.rowwise().norm().array() - 1.0).abs().maxCoeff() < 1e-14);
     const MatX3d N = face_normals(m);
     for (int f = 0; f < m.F.rows(); ++f) {
-      const Eigen::RowVector3d c = (m.V.row(m.F(f, 0)) + m.V.row(m.F(f, 1)) + m.V.row(m.F(f, 2))) / 3.0;
+      const Eigen::RowVector3d c =
+          (m.V.row(m.F(f, 0)) + m.V.row(m.F(f, 1)) + m.V.row(m.F(f, 2))) / 3.0;
       CHECK(N.row(f).dot(c) > 0.0);
     }
   }

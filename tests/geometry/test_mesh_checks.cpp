@@ -28,8 +28,8 @@ Mesh torus(int n, int m, double R, double r) {
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < m; ++j) {
       const double u = 2 * std::numbers::pi * i / n, v = 2 * std::numbers::pi * j / m;
-      t.V.row(i * m + j) << (R + r * std::cos(v)) * std::cos(u), (R + r * std::cos(v)) * std::sin(u),
-          r * std::sin(v);
+      t.V.row(i * m + j) << (R + r * std::cos(v)) * std::cos(u),
+          (R + r * std::cos(v)) * std::sin(u), r * std::sin(v);
     }
   t.F.resize(2 * n * m, 3);
   int f = 0;
@@ -142,11 +142,11 @@ TEST_CASE("check_mesh: degenerate and duplicate faces, unreferenced vertices") {
   const Eigen::Index nf = m.F.rows(), nv = m.V.rows();
   m.V.conservativeResize(nv + 2, 3);
   m.V.row(nv) = (m.V.row(0) + m.V.row(1)) / 2;  // on a chord: collinear with 0 and 1
-  m.V.row(nv + 1) << 9, 9, 9;                    // unused
+  m.V.row(nv + 1) << 9, 9, 9;                   // unused
   m.F.conservativeResize(nf + 3, 3);
-  m.F.row(nf) << 0, 0, 5;                  // repeated index
+  m.F.row(nf) << 0, 0, 5;                         // repeated index
   m.F.row(nf + 1) << 0, static_cast<int>(nv), 1;  // zero area
-  m.F.row(nf + 2) = m.F.row(3).reverse();  // duplicate, opposite orientation
+  m.F.row(nf + 2) = m.F.row(3).reverse();         // duplicate, opposite orientation
   const MeshReport r = check_mesh(m);
   CHECK(r.degenerate_faces == 2);
   CHECK(r.duplicate_faces == 1);

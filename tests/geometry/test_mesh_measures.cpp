@@ -16,12 +16,12 @@ Mesh box(double sx, double sy, double sz) {
   m.V.resize(8, 3);
   for (int i = 0; i < 8; ++i) m.V.row(i) << sx * (i & 1), sy * ((i >> 1) & 1), sz * ((i >> 2) & 1);
   m.F.resize(12, 3);
-  m.F << 0, 2, 1, 1, 2, 3,   // z = 0, normal -z
-      4, 5, 6, 5, 7, 6,      // z = 1, +z
-      0, 1, 4, 1, 5, 4,      // y = 0, -y
-      2, 6, 3, 3, 6, 7,      // y = 1, +y
-      0, 4, 2, 2, 4, 6,      // x = 0, -x
-      1, 3, 5, 3, 7, 5;      // x = 1, +x
+  m.F << 0, 2, 1, 1, 2, 3,  // z = 0, normal -z
+      4, 5, 6, 5, 7, 6,     // z = 1, +z
+      0, 1, 4, 1, 5, 4,     // y = 0, -y
+      2, 6, 3, 3, 6, 7,     // y = 1, +y
+      0, 4, 2, 2, 4, 6,     // x = 0, -x
+      1, 3, 5, 3, 7, 5;     // x = 1, +x
   return m;
 }
 
@@ -39,7 +39,8 @@ TEST_CASE("mesh_measures: box area, volume, centroid, bounding box") {
   // Every face normal is an outward axis direction.
   const MatX3d N = face_normals(m);
   for (int f = 0; f < 12; ++f) {
-    const Eigen::RowVector3d mid = (m.V.row(m.F(f, 0)) + m.V.row(m.F(f, 1)) + m.V.row(m.F(f, 2))) / 3.0;
+    const Eigen::RowVector3d mid =
+        (m.V.row(m.F(f, 0)) + m.V.row(m.F(f, 1)) + m.V.row(m.F(f, 2))) / 3.0;
     CHECK(N.row(f).norm() == doctest::Approx(1.0));
     CHECK(N.row(f).dot(mid - c.transpose()) > 0.0);
     CHECK(N.row(f).cwiseAbs().maxCoeff() == doctest::Approx(1.0));

@@ -61,7 +61,8 @@ TEST_CASE("weld_vertices: a soup welds back to the indexed mesh, in first-use or
   Mesh soup = to_soup(m);
   pm::Rng rng(9);
   for (Eigen::Index v = 0; v < soup.V.rows(); ++v) {
-    soup.V.row(v) += 1e-7 * Eigen::RowVector3d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+    soup.V.row(v) +=
+        1e-7 * Eigen::RowVector3d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
   }
   const WeldResult w = weld_vertices(soup, {1e-5});
   CHECK(w.mesh.V.rows() == m.V.rows());
@@ -73,7 +74,8 @@ TEST_CASE("weld_vertices: a soup welds back to the indexed mesh, in first-use or
     CHECK((w.mesh.V.row(n) - soup.V.row(v)).norm() < 1e-5);
   }
   for (int f = 0; f < m.F.rows(); ++f)
-    for (int k = 0; k < 3; ++k) CHECK(w.mesh.F(f, k) == w.old_to_new[static_cast<size_t>(3 * f + k)]);
+    for (int k = 0; k < 3; ++k)
+      CHECK(w.mesh.F(f, k) == w.old_to_new[static_cast<size_t>(3 * f + k)]);
   // Same input -> same output.
   const WeldResult again = weld_vertices(soup, {1e-5});
   CHECK(again.mesh.V == w.mesh.V);
@@ -166,8 +168,8 @@ TEST_CASE("orient_outward: a Moebius strip cannot be made consistent") {
     const double u = 2 * 3.141592653589793 * i / n;
     for (int s = 0; s < 2; ++s) {
       const double w = s == 0 ? -0.3 : 0.3;
-      m.V.row(2 * i + s) << (1 + w * std::cos(u / 2)) * std::cos(u), (1 + w * std::cos(u / 2)) * std::sin(u),
-          w * std::sin(u / 2);
+      m.V.row(2 * i + s) << (1 + w * std::cos(u / 2)) * std::cos(u),
+          (1 + w * std::cos(u / 2)) * std::sin(u), w * std::sin(u / 2);
     }
   }
   m.F.resize(2 * n, 3);
@@ -216,9 +218,11 @@ TEST_CASE("repair_mesh: the real organ STL soups become FE-ready") {
     int vertices;
     double millilitres;  // from the data README
   };
-  for (const Case& c : {Case{"hra_male_bladder.stl", 2332, 73.0}, Case{"hra_female_uterus.stl", 7502, 24.8},
-                        Case{"hra_male_rectum.stl", 572, 146.0}}) {
-    const Mesh soup = read_binary_stl_soup(std::string(PELVIMESH_SHARED_DATA_DIR) + "/real/meshes/" + c.file);
+  for (const Case& c :
+       {Case{"hra_male_bladder.stl", 2332, 73.0}, Case{"hra_female_uterus.stl", 7502, 24.8},
+        Case{"hra_male_rectum.stl", 572, 146.0}}) {
+    const Mesh soup =
+        read_binary_stl_soup(std::string(PELVIMESH_SHARED_DATA_DIR) + "/real/meshes/" + c.file);
     CHECK(!check_mesh(soup).fe_ready());
     const RepairResult r = repair_mesh(soup, {1e-6, 1e-10});
     const MeshReport rep = check_mesh(r.mesh);

@@ -1,14 +1,14 @@
-#include <Eigen/Geometry>
 #include <doctest/doctest.h>
 
+#include <Eigen/Geometry>
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <cstring>
-#include <vector>
-#include <algorithm>
 #include <fstream>
 #include <iterator>
 #include <string>
+#include <vector>
 
 #include "common/error.h"
 #include "common/parallel.h"
@@ -135,15 +135,16 @@ TEST_CASE("triangles_intersect: basic configurations") {
 TEST_CASE("faces_intersect: the shared-vertex and shared-edge rules") {
   const Vec3 s(0, 0, 0);
   // Share vertex 0 only, fan neighbours that do not overlap: no intersection.
-  Mesh fan = two_triangles(s, {1, 0, 0}, {0, 1, 0}, s, {-1, 0, 0}, {0, -1, 0}, {0, 1, 2, 0, 3, 4}, 5);
+  Mesh fan =
+      two_triangles(s, {1, 0, 0}, {0, 1, 0}, s, {-1, 0, 0}, {0, -1, 0}, {0, 1, 2, 0, 3, 4}, 5);
   CHECK(!faces_intersect(fan, 0, 1));
   // Share vertex 0 and cross elsewhere: face 1 passes through face 0's interior.
   Mesh cross = two_triangles(s, {1, 0, 0}, {0, 1, 0}, s, {0.5, 0.4, -1}, {0.4, 0.5, 1},
                              {0, 1, 2, 0, 3, 4}, 5);
   CHECK(faces_intersect(cross, 0, 1));
   // Share vertex 0, coplanar, wedges overlap.
-  Mesh fold_v = two_triangles(s, {1, 0, 0}, {0, 1, 0}, s, {1, 0.5, 0}, {0.5, 1, 0},
-                              {0, 1, 2, 0, 3, 4}, 5);
+  Mesh fold_v =
+      two_triangles(s, {1, 0, 0}, {0, 1, 0}, s, {1, 0.5, 0}, {0.5, 1, 0}, {0, 1, 2, 0, 3, 4}, 5);
   CHECK(faces_intersect(fold_v, 0, 1));
   // Share an edge, bent: no intersection. Folded flat onto each other: intersection.
   Mesh bent = two_triangles({0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 0, 0}, {0, 0, 0}, {0.3, -1, 0.5},
@@ -204,8 +205,10 @@ TEST_CASE("self_intersections: none on icospheres; a vertex pushed through the f
 }
 
 TEST_CASE("self_intersections: the real organ meshes are clean") {
-  for (const char* name : {"hra_male_bladder.stl", "hra_female_uterus.stl", "hra_male_rectum.stl"}) {
-    const Mesh m = read_binary_stl_welded(std::string(PELVIMESH_SHARED_DATA_DIR) + "/real/meshes/" + name);
+  for (const char* name :
+       {"hra_male_bladder.stl", "hra_female_uterus.stl", "hra_male_rectum.stl"}) {
+    const Mesh m =
+        read_binary_stl_welded(std::string(PELVIMESH_SHARED_DATA_DIR) + "/real/meshes/" + name);
     INFO(name);
     CHECK(m.F.rows() > 1000);
     CHECK(self_intersections(m).empty());

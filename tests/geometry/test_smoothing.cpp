@@ -1,7 +1,7 @@
 // Smoothers and the uniform Laplacian they rest on.
-#include <Eigen/Geometry>
 #include <doctest/doctest.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <vector>
