@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <numeric>
+#include <string>
 #include <tuple>
 
 #include "common/error.h"
@@ -34,6 +35,7 @@ std::vector<HalfEdge> sorted_half_edges(const MatX3i& F) {
 }
 
 void check_indices(const MatX3i& F, int num_vertices, const char* who) {
+  if (num_vertices < 0) throw InputError(std::string(who) + ": num_vertices must be >= 0");
   if (F.size() == 0) return;
   if (F.minCoeff() < 0 || F.maxCoeff() >= num_vertices) {
     throw InputError(std::string(who) + ": face index outside [0, num_vertices)");

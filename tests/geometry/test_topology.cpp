@@ -61,6 +61,7 @@ TEST_CASE("vertex_neighbors: sorted, symmetric, matches the faces") {
     }
   }
   CHECK_THROWS_AS(vertex_neighbors(F, 5), pm::InputError);
+  CHECK_THROWS_AS(vertex_neighbors(F, -1), pm::InputError);
 }
 
 TEST_CASE("vertex_faces: sorted lists of faces holding the vertex") {
