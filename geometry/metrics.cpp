@@ -1,5 +1,7 @@
 #include "geometry/metrics.h"
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cmath>
 

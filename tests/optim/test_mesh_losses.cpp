@@ -3,6 +3,10 @@
 #include <cmath>
 #include <set>
 
+#include <Eigen/Geometry>
+
+
+
 #include "common/error.h"
 #include "optim/losses/mesh_losses.h"
 #include "tests/support/gradcheck.h"
