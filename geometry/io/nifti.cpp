@@ -1,0 +1,423 @@
+#include "geometry/io/nifti.h"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <sstream>
+
+#include <Eigen/Dense>
+
+#include "common/error.h"
+
+namespace pm::geo {
+namespace {
+
+constexpr std::int64_t max_voxels = std::int64_t{1} << 31;
+
+// Field offsets of the two header layouts (nifti1.h / nifti2.h).
+struct Layout {
+  int size, datatype, dim, pixdim, vox_offset, scl_slope, scl_inter, descrip, qform_code, sform_code,
+      quatern, srow, magic;
+  bool wide;  // NIfTI-2: int64 dims, double floats, int32 codes
+};
+constexpr Layout nifti1{348, 70, 40, 76, 108, 112, 116, 148, 252, 254, 256, 280, 344, false};
+constexpr Layout nifti2{540, 12, 16, 104, 168, 176, 184, 240, 344, 348, 352, 400, 4, true};
+
+// Reads fixed-size fields of a byte buffer in the file's byte order; callers check the size.
+class FieldReader {
+public:
+  FieldReader(const Bytes& bytes, bool swap) : bytes_(bytes), swap_(swap) {}
+  template <class T>
+  T get(std::size_t offset) const {
+    PELVIMESH_ASSERT(offset + sizeof(T) <= bytes_.size());
+    std::uint8_t raw[sizeof(T)];
+    std::memcpy(raw, bytes_.data() + offset, sizeof(T));
+    if (swap_) std::reverse(raw, raw + sizeof(T));
+    T value;
+    std::memcpy(&value, raw, sizeof(T));
+    return value;
+  }
+
+private:
+  const Bytes& bytes_;
+  bool swap_;
+};
+
+int bytes_per_voxel(int datatype) {
+  switch (static_cast<NiftiDatatype>(datatype)) {
+    case NiftiDatatype::uint8: case NiftiDatatype::int8: return 1;
+    case NiftiDatatype::int16: case NiftiDatatype::uint16: return 2;
+    case NiftiDatatype::int32: case NiftiDatatype::uint32: case NiftiDatatype::float32: return 4;
+    case NiftiDatatype::int64: case NiftiDatatype::uint64: case NiftiDatatype::float64: return 8;
+  }
+  return 0;
+}
+
+std::string number(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+struct Parsed {
+  NiftiInfo info;
+  Bytes bytes;  // the whole (inflated) file
+  std::array<int, 3> dims{};
+};
+
+Parsed parse(const std::string& path) {
+  Parsed p;
+  p.bytes = read_file(path);
+  if (is_gzip(p.bytes)) {
+    p.info.gzipped = true;
+    p.bytes = gunzip(p.bytes, path);
+  }
+  const Bytes& b = p.bytes;
+  NiftiInfo& info = p.info;
+  if (b.size() < 4) throw FileError(path, "too short for a NIfTI header (" + std::to_string(b.size()) + " bytes)");
+  std::int32_t sizeof_hdr;
+  std::memcpy(&sizeof_hdr, b.data(), 4);
+  const Layout* layout = nullptr;
+  for (bool swap : {false, true}) {
+    const auto s = FieldReader(b, swap).get<std::int32_t>(0);
+    if (s == 348 || s == 540) {
+      layout = s == 348 ? &nifti1 : &nifti2;
+      info.byte_swapped = swap;
+    }
+  }
+  if (!layout) throw FileError(path, "not a NIfTI file (sizeof_hdr is " + std::to_string(sizeof_hdr) + ", expected 348 or 540)");
+  const Layout& L = *layout;
+  info.version = L.wide ? 2 : 1;
+  if (b.size() < static_cast<std::size_t>(L.size))
+    throw FileError(path, "truncated NIfTI-" + std::to_string(info.version) + " header (" + std::to_string(b.size()) + " bytes)");
+  const FieldReader r(b, info.byte_swapped);
+
+  const char* magic = reinterpret_cast<const char*>(b.data() + L.magic);
+  const char single = L.wide ? '2' : '1';
+  if (magic[0] == 'n' && magic[1] == 'i' && magic[2] == single && magic[3] == '\0')
+    throw FileError(path, "a .hdr/.img pair header; only single-file .nii images are supported");
+  if (!(magic[0] == 'n' && magic[1] == '+' && magic[2] == single && magic[3] == '\0'))
+    throw FileError(path, std::string("bad NIfTI-") + single + " magic, expected \"n+" + single + "\"");
+
+  auto real = [&](int offset, int index) {
+    return L.wide ? r.get<double>(offset + 8 * index) : double{r.get<float>(offset + 4 * index)};
+  };
+  auto code = [&](int offset) { return L.wide ? r.get<std::int32_t>(offset) : int{r.get<std::int16_t>(offset)}; };
+
+  // Dimensions.
+  std::array<std::int64_t, 8> dim{};
+  for (int d = 0; d < 8; ++d) dim[d] = L.wide ? r.get<std::int64_t>(L.dim + 8 * d) : r.get<std::int16_t>(L.dim + 2 * d);
+  if (dim[0] < 1 || dim[0] > 7) throw FileError(path, "dim[0] is " + std::to_string(dim[0]) + ", expected 1..7");
+  info.ndim = static_cast<int>(dim[0]);
+  for (int d = 1; d <= 7; ++d) {
+    if (d <= info.ndim && dim[d] <= 0)
+      throw FileError(path, "dim[" + std::to_string(d) + "] is " + std::to_string(dim[d]) + ", expected >= 1");
+    info.dim[d - 1] = d <= info.ndim ? dim[d] : 1;
+  }
+  if (info.ndim < 3) throw FileError(path, std::to_string(info.ndim) + "-D image, expected 3-D");
+  for (int d = 4; d <= 7; ++d)
+    if (info.dim[d - 1] > 1) throw FileError(path, std::to_string(d) + "-D image, expected 3-D");
+  std::int64_t voxels = 1;
+  for (int d = 0; d < 3; ++d) {
+    voxels *= info.dim[d];  // each factor <= 2^31 after the check below, so no overflow
+    if (info.dim[d] > max_voxels || voxels > max_voxels)
+      throw FileError(path, "image too large (" + std::to_string(info.dim[0]) + " x " + std::to_string(info.dim[1]) +
+                                " x " + std::to_string(info.dim[2]) + " voxels, limit 2^31)");
+  }
+  for (int d = 0; d < 3; ++d) p.dims[d] = static_cast<int>(info.dim[d]);
+
+  const int datatype = r.get<std::int16_t>(L.datatype);  // int16 in both versions
+  const int voxel_bytes = bytes_per_voxel(datatype);
+  if (voxel_bytes == 0) throw FileError(path, "unknown/unsupported datatype " + std::to_string(datatype));
+  info.datatype = static_cast<NiftiDatatype>(datatype);
+
+  for (int d = 0; d < 8; ++d) info.pixdim[d] = real(L.pixdim, d);
+  const double vox_offset = L.wide ? static_cast<double>(r.get<std::int64_t>(L.vox_offset)) : real(L.vox_offset, 0);
+  if (!std::isfinite(vox_offset) || vox_offset != std::floor(vox_offset) || vox_offset < L.size)
+    throw FileError(path, "vox_offset " + number(vox_offset) + " is not an offset past the " + std::to_string(L.size) + "-byte header");
+  if (vox_offset > static_cast<double>(b.size()))
+    throw FileError(path, "vox_offset " + number(vox_offset) + " is past the end of the data (" + std::to_string(b.size()) + " bytes)");
+  info.vox_offset = static_cast<std::int64_t>(vox_offset);
+  const std::uint64_t needed = static_cast<std::uint64_t>(info.vox_offset) + static_cast<std::uint64_t>(voxels) * voxel_bytes;
+  if (needed > b.size())
+    throw FileError(path, "data too short: " + std::to_string(b.size()) + " bytes, the header needs " + std::to_string(needed));
+
+  info.scl_slope = real(L.scl_slope, 0);
+  info.scl_inter = real(L.scl_inter, 0);
+  const char* descrip = reinterpret_cast<const char*>(b.data() + L.descrip);
+  info.description.assign(descrip, std::find(descrip, descrip + 80, '\0'));
+
+  // Affines (METHOD.md §2).
+  info.qform_code = code(L.qform_code);
+  info.sform_code = code(L.sform_code);
+  if (info.sform_code > 0) {
+    info.sform = Eigen::Matrix4d::Identity();
+    for (int row = 0; row < 3; ++row)
+      for (int c = 0; c < 4; ++c) info.sform(row, c) = real(L.srow, 4 * row + c);
+  }
+  if (info.qform_code > 0) {
+    const Eigen::Vector3d bcd(real(L.quatern, 0), real(L.quatern, 1), real(L.quatern, 2));
+    const Eigen::Vector3d offset(real(L.quatern, 3), real(L.quatern, 4), real(L.quatern, 5));
+    const Eigen::Vector3d zooms(info.pixdim[1], info.pixdim[2], info.pixdim[3]);
+    info.qform = quatern_to_affine(bcd, offset, zooms, info.pixdim[0] < 0 ? -1.0 : 1.0);
+  }
+  if (info.sform_code > 0) {
+    info.voxel_to_world = info.sform;
+    info.affine_source = AffineSource::sform;
+  } else if (info.qform_code > 0) {
+    info.voxel_to_world = info.qform;
+    info.affine_source = AffineSource::qform;
+  } else {
+    info.voxel_to_world = Eigen::Matrix4d::Identity();
+    for (int d = 0; d < 3; ++d) {
+      const double z = info.pixdim[d + 1];
+      info.voxel_to_world(d, d) = std::isfinite(z) && z > 0 ? z : 1.0;
+    }
+    info.affine_source = AffineSource::pixdim;
+  }
+  const Eigen::Matrix4d& A = info.voxel_to_world;
+  const double det = A.topLeftCorner<3, 3>().determinant();
+  if (!A.allFinite() || !(std::abs(det) > 1e-12))
+    throw FileError(path, "singular or non-finite voxel-to-world affine");
+  info.orientation = orientation_code(A);
+  return p;
+}
+
+// Calls fn(index, value as double) for every voxel, swapped and scaled.
+template <class Fn>
+void for_each_value(const Parsed& p, Fn&& fn) {
+  const NiftiInfo& info = p.info;
+  const std::size_t n = static_cast<std::size_t>(p.dims[0]) * p.dims[1] * p.dims[2];
+  const bool scaled = info.scl_slope != 0.0 && std::isfinite(info.scl_slope) && std::isfinite(info.scl_inter) &&
+                      !(info.scl_slope == 1.0 && info.scl_inter == 0.0);
+  const FieldReader r(p.bytes, info.byte_swapped);
+  auto run = [&](auto tag) {
+    using T = decltype(tag);
+    const std::size_t base = static_cast<std::size_t>(info.vox_offset);
+    for (std::size_t v = 0; v < n; ++v) {
+      const double raw = static_cast<double>(r.get<T>(base + v * sizeof(T)));
+      fn(v, scaled ? info.scl_slope * raw + info.scl_inter : raw);
+    }
+  };
+  switch (info.datatype) {
+    case NiftiDatatype::uint8: run(std::uint8_t{}); break;
+    case NiftiDatatype::int8: run(std::int8_t{}); break;
+    case NiftiDatatype::int16: run(std::int16_t{}); break;
+    case NiftiDatatype::uint16: run(std::uint16_t{}); break;
+    case NiftiDatatype::int32: run(std::int32_t{}); break;
+    case NiftiDatatype::uint32: run(std::uint32_t{}); break;
+    case NiftiDatatype::int64: run(std::int64_t{}); break;
+    case NiftiDatatype::uint64: run(std::uint64_t{}); break;
+    case NiftiDatatype::float32: run(float{}); break;
+    case NiftiDatatype::float64: run(double{}); break;
+  }
+}
+
+// Little-endian NIfTI-1 header + 4 zero extension bytes + data.
+Bytes encode_nifti1(const std::array<int, 3>& dims, const Eigen::Matrix4d& A, NiftiDatatype datatype,
+                    const Bytes& voxel_bytes) {
+  Bytes out(352, 0);
+  auto put = [&](std::size_t offset, auto value) {
+    std::uint8_t raw[sizeof value];
+    std::memcpy(raw, &value, sizeof value);
+    if constexpr (std::endian::native == std::endian::big) std::reverse(raw, raw + sizeof value);
+    std::memcpy(out.data() + offset, raw, sizeof value);
+  };
+  const Quatern q = affine_to_quatern(A);
+  put(0, std::int32_t{348});
+  put(40, std::int16_t{3});
+  for (int d = 0; d < 3; ++d) put(42 + 2 * d, static_cast<std::int16_t>(dims[d]));
+  for (int d = 3; d < 7; ++d) put(42 + 2 * d, std::int16_t{1});
+  put(70, static_cast<std::int16_t>(datatype));
+  put(72, static_cast<std::int16_t>(8 * bytes_per_voxel(static_cast<int>(datatype))));
+  put(76, static_cast<float>(q.qfac));
+  for (int d = 0; d < 3; ++d) put(80 + 4 * d, static_cast<float>(q.pixdim[d]));
+  for (int d = 3; d < 7; ++d) put(80 + 4 * d, 1.0f);
+  put(108, 352.0f);
+  put(112, 1.0f);
+  put(123, std::uint8_t{2});  // xyzt_units: mm
+  const char descrip[] = "pelvimesh";
+  std::memcpy(out.data() + 148, descrip, sizeof descrip);
+  put(252, std::int16_t{1});
+  put(254, std::int16_t{1});
+  for (int d = 0; d < 3; ++d) put(256 + 4 * d, static_cast<float>(q.bcd[d]));
+  for (int d = 0; d < 3; ++d) put(268 + 4 * d, static_cast<float>(q.offset[d]));
+  for (int row = 0; row < 3; ++row)
+    for (int c = 0; c < 4; ++c) put(280 + 16 * row + 4 * c, static_cast<float>(A(row, c)));
+  std::memcpy(out.data() + 344, "n+1\0", 4);
+  out.insert(out.end(), voxel_bytes.begin(), voxel_bytes.end());
+  return out;
+}
+
+template <class T>
+void check_writable(const Volume<T>& v) {
+  for (int d = 0; d < 3; ++d)
+    if (v.dims[d] < 1 || v.dims[d] > 32767)
+      throw InputError("NIfTI-1 writer: dimension " + std::to_string(v.dims[d]) + " outside 1..32767");
+  PELVIMESH_ASSERT(v.data.size() == static_cast<std::size_t>(v.dims[0]) * v.dims[1] * v.dims[2]);
+  if (!v.voxel_to_world.allFinite() || !(std::abs(v.voxel_to_world.template topLeftCorner<3, 3>().determinant()) > 1e-12))
+    throw InputError("NIfTI writer: singular or non-finite voxel-to-world affine");
+}
+
+template <class Out, class T>
+void append_little_endian(Bytes& out, const std::vector<T>& values) {
+  out.reserve(values.size() * sizeof(Out));
+  for (const T value : values) {
+    const Out v = static_cast<Out>(value);
+    std::uint8_t raw[sizeof(Out)];
+    std::memcpy(raw, &v, sizeof(Out));
+    if constexpr (std::endian::native == std::endian::big) std::reverse(raw, raw + sizeof(Out));
+    out.insert(out.end(), raw, raw + sizeof(Out));
+  }
+}
+
+void store(const std::string& path, Bytes file, const NiftiWriteOptions& options) {
+  if (options.gzip_level < 1 || options.gzip_level > 9) throw InputError("gzip_level: expected 1..9");
+  const bool gz = path.size() >= 3 && path.compare(path.size() - 3, 3, ".gz") == 0;
+  write_file_atomic(path, gz ? gzip(file, options.gzip_level) : file, options.overwrite);
+}
+
+}  // namespace
+
+Eigen::Matrix4d quatern_to_affine(const Eigen::Vector3d& bcd, const Eigen::Vector3d& offset,
+                                  const Eigen::Vector3d& pixdim, double qfac) {
+  double b = bcd[0], c = bcd[1], d = bcd[2];
+  double a = 1.0 - (b * b + c * c + d * d);
+  if (a < 1e-7) {  // a 180-degree rotation: renormalise (b, c, d), a = 0
+    const double s = 1.0 / std::sqrt(b * b + c * c + d * d);
+    b *= s, c *= s, d *= s;
+    a = 0.0;
+  } else {
+    a = std::sqrt(a);
+  }
+  Eigen::Matrix3d R;
+  R << a * a + b * b - c * c - d * d, 2 * (b * c - a * d), 2 * (b * d + a * c),
+       2 * (b * c + a * d), a * a + c * c - b * b - d * d, 2 * (c * d - a * b),
+       2 * (b * d - a * c), 2 * (c * d + a * b), a * a + d * d - c * c - b * b;
+  Eigen::Vector3d zoom;
+  for (int k = 0; k < 3; ++k) zoom[k] = std::isfinite(pixdim[k]) && pixdim[k] > 0 ? pixdim[k] : 1.0;
+  if (qfac < 0) zoom[2] = -zoom[2];
+  Eigen::Matrix4d A = Eigen::Matrix4d::Identity();
+  A.topLeftCorner<3, 3>() = R * zoom.asDiagonal();
+  A.block<3, 1>(0, 3) = offset;
+  return A;
+}
+
+Quatern affine_to_quatern(const Eigen::Matrix4d& A) {
+  Quatern q;
+  q.offset = A.block<3, 1>(0, 3);
+  Eigen::Matrix3d M = A.topLeftCorner<3, 3>();
+  for (int k = 0; k < 3; ++k) {
+    q.pixdim[k] = M.col(k).norm();
+    PELVIMESH_ASSERT(q.pixdim[k] > 0);
+    M.col(k) /= q.pixdim[k];
+  }
+  // Closest orthogonal matrix (polar factor); a negative determinant goes into qfac.
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d R = svd.matrixU() * svd.matrixV().transpose();
+  q.qfac = R.determinant() < 0 ? -1.0 : 1.0;
+  if (q.qfac < 0) R.col(2) = -R.col(2);
+  // Rotation -> unit quaternion (a, b, c, d), choosing the best-conditioned branch.
+  double a, b, c, d;
+  const double trace = R.trace();
+  if (trace > 0) {
+    a = 0.5 * std::sqrt(1.0 + trace);
+    b = (R(2, 1) - R(1, 2)) / (4 * a), c = (R(0, 2) - R(2, 0)) / (4 * a), d = (R(1, 0) - R(0, 1)) / (4 * a);
+  } else if (R(0, 0) >= R(1, 1) && R(0, 0) >= R(2, 2)) {
+    b = 0.5 * std::sqrt(1.0 + R(0, 0) - R(1, 1) - R(2, 2));
+    a = (R(2, 1) - R(1, 2)) / (4 * b), c = (R(0, 1) + R(1, 0)) / (4 * b), d = (R(0, 2) + R(2, 0)) / (4 * b);
+  } else if (R(1, 1) >= R(2, 2)) {
+    c = 0.5 * std::sqrt(1.0 + R(1, 1) - R(0, 0) - R(2, 2));
+    a = (R(0, 2) - R(2, 0)) / (4 * c), b = (R(0, 1) + R(1, 0)) / (4 * c), d = (R(1, 2) + R(2, 1)) / (4 * c);
+  } else {
+    d = 0.5 * std::sqrt(1.0 + R(2, 2) - R(0, 0) - R(1, 1));
+    a = (R(1, 0) - R(0, 1)) / (4 * d), b = (R(0, 2) + R(2, 0)) / (4 * d), c = (R(1, 2) + R(2, 1)) / (4 * d);
+  }
+  if (a < 0) b = -b, c = -c, d = -d;  // NIfTI stores b, c, d with a >= 0 implied
+  q.bcd = Eigen::Vector3d(b, c, d);
+  return q;
+}
+
+std::string orientation_code(const Eigen::Matrix4d& A) {
+  Eigen::Matrix3d M = A.topLeftCorner<3, 3>();
+  for (int k = 0; k < 3; ++k)
+    if (M.col(k).norm() > 0) M.col(k).normalize();
+  const char positive[3] = {'R', 'A', 'S'}, negative[3] = {'L', 'P', 'I'};
+  std::string code = "???";
+  bool row_used[3] = {false, false, false}, col_used[3] = {false, false, false};
+  for (int pick = 0; pick < 3; ++pick) {
+    int best_row = -1, best_col = -1;
+    for (int c = 0; c < 3; ++c)
+      for (int row = 0; row < 3; ++row)
+        if (!row_used[row] && !col_used[c] &&
+            (best_row < 0 || std::abs(M(row, c)) > std::abs(M(best_row, best_col))))
+          best_row = row, best_col = c;
+    row_used[best_row] = col_used[best_col] = true;
+    code[best_col] = M(best_row, best_col) >= 0 ? positive[best_row] : negative[best_row];
+  }
+  return code;
+}
+
+NiftiInfo read_nifti_info(const std::string& path) { return parse(path).info; }
+
+LabelMap read_label_map(const std::string& path) {
+  const Parsed p = parse(path);
+  LabelMap out(p.dims, p.info.voxel_to_world);
+  std::string problem;
+  for_each_value(p, [&](std::size_t v, double value) {
+    if (!problem.empty()) return;
+    if (!(value == std::floor(value)))  // also catches NaN and infinities
+      problem = "not a label map (value " + number(value) + " is not an integer)";
+    else if (value < std::numeric_limits<std::int32_t>::min() || value > std::numeric_limits<std::int32_t>::max())
+      problem = "label " + number(value) + " outside the int32 range";
+    else
+      out.data[v] = static_cast<std::int32_t>(value);
+  });
+  if (!problem.empty()) throw FileError(path, problem);
+  return out;
+}
+
+ScalarField read_scalar_image(const std::string& path) {
+  const Parsed p = parse(path);
+  ScalarField out(p.dims, p.info.voxel_to_world);
+  for_each_value(p, [&](std::size_t v, double value) { out.data[v] = static_cast<float>(value); });
+  return out;
+}
+
+void write_label_map(const std::string& path, const LabelMap& labels, const NiftiWriteOptions& options) {
+  check_writable(labels);
+  std::int32_t lo = 0, hi = 0;
+  if (!labels.data.empty()) {
+    const auto [mn, mx] = std::minmax_element(labels.data.begin(), labels.data.end());
+    lo = *mn, hi = *mx;
+  }
+  LabelDatatype type = options.datatype;
+  if (type == LabelDatatype::smallest)
+    type = lo >= 0 && hi <= 255 ? LabelDatatype::uint8 : lo >= -32768 && hi <= 32767 ? LabelDatatype::int16 : LabelDatatype::int32;
+  Bytes data;
+  NiftiDatatype code = NiftiDatatype::int32;
+  const std::string range = " (labels span " + std::to_string(lo) + ".." + std::to_string(hi) + ")";
+  if (type == LabelDatatype::uint8) {
+    if (lo < 0 || hi > 255) throw InputError("write_label_map: labels do not fit uint8" + range);
+    append_little_endian<std::uint8_t>(data, labels.data);
+    code = NiftiDatatype::uint8;
+  } else if (type == LabelDatatype::int16) {
+    if (lo < -32768 || hi > 32767) throw InputError("write_label_map: labels do not fit int16" + range);
+    append_little_endian<std::int16_t>(data, labels.data);
+    code = NiftiDatatype::int16;
+  } else {
+    append_little_endian<std::int32_t>(data, labels.data);
+  }
+  store(path, encode_nifti1(labels.dims, labels.voxel_to_world, code, data), options);
+}
+
+void write_scalar_image(const std::string& path, const ScalarField& image, const NiftiWriteOptions& options) {
+  check_writable(image);
+  Bytes data;
+  append_little_endian<float>(data, image.data);
+  store(path, encode_nifti1(image.dims, image.voxel_to_world, NiftiDatatype::float32, data), options);
+}
+
+}  // namespace pm::geo
