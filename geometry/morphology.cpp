@@ -11,66 +11,123 @@
 namespace pm::geo {
 namespace {
 
-// A box of the mask copied into a grid with a one-voxel frame, so that the neighbours of any
-// box voxel are in the grid and flood fills need no bounds checks.
-struct FramedGrid {
-  VoxelBox box;
-  std::array<std::ptrdiff_t, 3> size{};  // box size + 2
-  std::ptrdiff_t stride_j = 0, stride_k = 0;
-
-  explicit FramedGrid(const VoxelBox& b) : box(b) {
-    for (int d = 0; d < 3; ++d) size[d] = b.end[d] - b.begin[d] + 2;
-    stride_j = size[0];
-    stride_k = size[0] * size[1];
-  }
-  std::size_t cells() const { return static_cast<std::size_t>(size[0] * size[1] * size[2]); }
-  // Grid index of box-local voxel (i, j, k), 0 <= i < box size.
-  std::size_t at(int i, int j, int k) const {
-    return static_cast<std::size_t>((i + 1) + stride_j * (j + 1) + stride_k * (k + 1));
-  }
-  std::vector<std::ptrdiff_t> neighbour_offsets(Connectivity c) const {
-    std::vector<std::ptrdiff_t> out;
-    for (int dk = -1; dk <= 1; ++dk)
-      for (int dj = -1; dj <= 1; ++dj)
-        for (int di = -1; di <= 1; ++di) {
-          const int manhattan = std::abs(di) + std::abs(dj) + std::abs(dk);
-          if (manhattan == 0 || (c == Connectivity::six && manhattan > 1)) continue;
-          out.push_back(di + stride_j * dj + stride_k * dk);
-        }
-    return out;
-  }
-  // Calls fn(grid index, mask index) for every voxel of the box in i-fastest order.
-  template <class Fn>
-  void for_each(const Mask& mask, Fn&& fn) const {
-    for (int k = box.begin[2]; k < box.end[2]; ++k)
-      for (int j = box.begin[1]; j < box.end[1]; ++j) {
-        const std::size_t g = at(0, j - box.begin[1], k - box.begin[2]);
-        const std::size_t m = mask.index(box.begin[0], j, k);
-        for (int i = 0; i < box.end[0] - box.begin[0]; ++i) fn(g + i, m + i);
-      }
-  }
+// Connected components by run-length union-find. A box of nx x ny x nz voxels is read row by row
+// (a row: fixed j, k); each maximal run of set voxels in a row is a node; runs of earlier rows
+// that touch it are united. Memory is O(runs), time O(voxels + runs), no recursion or queue.
+struct Run {
+  int i0, i1;  // inclusive
 };
 
-// Breadth-first flood from `seed`: every cell reachable through cells equal to `from` is set to
-// `to` and passed to visit(cell). Returns the number of cells visited.
-template <class T, class Visit>
-std::int64_t flood(std::vector<T>& cells, std::size_t seed, T from, T to, const std::vector<std::ptrdiff_t>& offsets,
-                   std::vector<std::size_t>& queue, Visit&& visit) {
-  queue.clear();
-  queue.push_back(seed);
-  cells[seed] = to;
-  for (std::size_t head = 0; head < queue.size(); ++head) {
-    const std::size_t c = queue[head];
-    visit(c);
-    for (const std::ptrdiff_t o : offsets) {
-      const std::size_t n = static_cast<std::size_t>(static_cast<std::ptrdiff_t>(c) + o);
-      if (cells[n] == from) {
-        cells[n] = to;
-        queue.push_back(n);
+struct RunComponents {
+  std::array<int, 3> n{};
+  std::vector<Run> runs;                   // in i-fastest order: by row, then by i0
+  std::vector<std::size_t> row_begin;      // runs of row r = j + ny * k: [row_begin[r], row_begin[r + 1])
+  std::vector<std::int32_t> component;     // per run, 1-based, numbered by first voxel
+  std::vector<std::int64_t> sizes;         // per component
+
+  int row(int j, int k) const { return j + n[1] * k; }
+};
+
+class UnionFind {
+public:
+  std::size_t add() {
+    parent_.push_back(parent_.size());
+    return parent_.size() - 1;
+  }
+  std::size_t find(std::size_t x) {
+    while (parent_[x] != x) x = parent_[x] = parent_[parent_[x]];  // path halving
+    return x;
+  }
+  void unite(std::size_t a, std::size_t b) {
+    a = find(a), b = find(b);
+    if (a != b) parent_[std::max(a, b)] = std::min(a, b);  // the older run stays the root
+  }
+
+private:
+  std::vector<std::size_t> parent_;
+};
+
+// `fill_row(j, k, row)` writes the nx values (0/1) of row (j, k) into `row`.
+template <class FillRow>
+RunComponents run_components(std::array<int, 3> n, Connectivity connectivity, FillRow&& fill_row) {
+  RunComponents rc;
+  rc.n = n;
+  rc.row_begin.reserve(static_cast<std::size_t>(n[1]) * n[2] + 1);
+  std::vector<std::uint8_t> row(static_cast<std::size_t>(n[0]));
+  UnionFind sets;
+  // Earlier rows that can touch row (j, k): 6-connectivity shares a face only, 26 also edges and
+  // corners, in which case runs touch when their i ranges overlap after growing by one.
+  const bool wide = connectivity == Connectivity::twenty_six;
+  const int slack = wide ? 1 : 0;
+  std::vector<std::array<int, 2>> earlier = {{-1, 0}, {0, -1}};
+  if (wide) earlier = {{-1, 0}, {-1, -1}, {0, -1}, {1, -1}};
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j) {
+      rc.row_begin.push_back(rc.runs.size());
+      fill_row(j, k, row.data());
+      for (int i = 0; i < n[0];) {
+        if (!row[i]) {
+          ++i;
+          continue;
+        }
+        const int start = i;
+        while (i < n[0] && row[i]) ++i;
+        rc.runs.push_back({start, i - 1});
+        sets.add();
+      }
+      const std::size_t mine_begin = rc.row_begin.back(), mine_end = rc.runs.size();
+      for (const auto& [dj, dk] : earlier) {
+        const int oj = j + dj, ok = k + dk;
+        if (oj < 0 || ok < 0 || oj >= n[1]) continue;
+        const int r = rc.row(oj, ok);
+        std::size_t a = mine_begin, b = rc.row_begin[r];
+        const std::size_t b_end = rc.row_begin[r + 1];
+        while (a < mine_end && b < b_end) {  // two sorted run lists: merge-walk
+          const Run& x = rc.runs[a];
+          const Run& y = rc.runs[b];
+          if (y.i0 - slack <= x.i1 && x.i0 <= y.i1 + slack) sets.unite(a, b);
+          if (x.i1 < y.i1) ++a; else ++b;
+        }
       }
     }
+  rc.row_begin.push_back(rc.runs.size());
+  // Runs are in i-fastest order, so a component's first run holds its first voxel.
+  std::vector<std::int32_t> root_label(rc.runs.size(), 0);
+  rc.component.resize(rc.runs.size());
+  for (std::size_t r = 0; r < rc.runs.size(); ++r) {
+    std::int32_t& label = root_label[sets.find(r)];
+    if (label == 0) {
+      rc.sizes.push_back(0);
+      label = static_cast<std::int32_t>(rc.sizes.size());
+    }
+    rc.component[r] = label;
+    rc.sizes[label - 1] += rc.runs[r].i1 - rc.runs[r].i0 + 1;
   }
-  return static_cast<std::int64_t>(queue.size());
+  return rc;
+}
+
+// Calls fn(run, j, k) for every run, in order.
+template <class Fn>
+void for_each_run(const RunComponents& rc, Fn&& fn) {
+  for (int k = 0; k < rc.n[2]; ++k)
+    for (int j = 0; j < rc.n[1]; ++j) {
+      const int r = rc.row(j, k);
+      for (std::size_t x = rc.row_begin[r]; x < rc.row_begin[r + 1]; ++x) fn(x, j, k);
+    }
+}
+
+RunComponents mask_components(const Mask& mask, const VoxelBox& box, Connectivity connectivity) {
+  const std::array<int, 3> n{box.end[0] - box.begin[0], box.end[1] - box.begin[1], box.end[2] - box.begin[2]};
+  return run_components(n, connectivity, [&](int j, int k, std::uint8_t* row) {
+    const std::uint8_t* src = mask.data.data() + mask.index(box.begin[0], box.begin[1] + j, box.begin[2] + k);
+    for (int i = 0; i < n[0]; ++i) row[i] = src[i] ? 1 : 0;
+  });
+}
+
+Mask binary_copy(const Mask& mask) {
+  Mask out(mask.dims, mask.voxel_to_world, 0);
+  for (std::size_t v = 0; v < mask.size(); ++v) out.data[v] = mask.data[v] ? 1 : 0;
+  return out;
 }
 
 Eigen::Matrix4d translated(const Eigen::Matrix4d& A, const std::array<int, 3>& origin) {
@@ -87,15 +144,13 @@ VoxelBox bounding_box(const Mask& mask) {
   for (int k = 0; k < mask.dims[2]; ++k)
     for (int j = 0; j < mask.dims[1]; ++j) {
       const std::uint8_t* row = mask.data.data() + mask.index(0, j, k);
-      int first = -1, last = -1;
-      for (int i = 0; i < mask.dims[0]; ++i)
-        if (row[i]) {
-          if (first < 0) first = i;
-          last = i;
-        }
-      if (first < 0) continue;
-      b.begin = {std::min(b.begin[0], first), std::min(b.begin[1], j), std::min(b.begin[2], k)};
-      b.end = {std::max(b.end[0], last + 1), std::max(b.end[1], j + 1), std::max(b.end[2], k + 1)};
+      const std::uint8_t* end = row + mask.dims[0];
+      const std::uint8_t* first = std::find_if(row, end, [](std::uint8_t v) { return v != 0; });
+      if (first == end) continue;
+      const std::uint8_t* last = end - 1;
+      while (!*last) --last;
+      b.begin = {std::min(b.begin[0], static_cast<int>(first - row)), std::min(b.begin[1], j), std::min(b.begin[2], k)};
+      b.end = {std::max(b.end[0], static_cast<int>(last - row) + 1), std::max(b.end[1], j + 1), std::max(b.end[2], k + 1)};
     }
   if (b.empty()) b = VoxelBox{};
   return b;
@@ -106,67 +161,59 @@ Components connected_components(const Mask& mask, Connectivity connectivity) {
   out.labels = LabelMap(mask.dims, mask.voxel_to_world, 0);
   const VoxelBox box = bounding_box(mask);
   if (box.empty()) return out;
-  const FramedGrid grid(box);
-  // -1: unvisited foreground, 0: background or frame, > 0: component label.
-  std::vector<std::int32_t> cells(grid.cells(), 0);
-  grid.for_each(mask, [&](std::size_t g, std::size_t m) { cells[g] = mask.data[m] ? -1 : 0; });
-  const auto offsets = grid.neighbour_offsets(connectivity);
-  std::vector<std::size_t> queue;
-  grid.for_each(mask, [&](std::size_t g, std::size_t) {
-    if (cells[g] != -1) return;
-    const auto label = static_cast<std::int32_t>(out.sizes.size() + 1);
-    out.sizes.push_back(flood(cells, g, std::int32_t{-1}, label, offsets, queue, [](std::size_t) {}));
+  const RunComponents rc = mask_components(mask, box, connectivity);
+  for_each_run(rc, [&](std::size_t x, int j, int k) {
+    std::int32_t* dst = out.labels.data.data() + out.labels.index(box.begin[0], box.begin[1] + j, box.begin[2] + k);
+    std::fill(dst + rc.runs[x].i0, dst + rc.runs[x].i1 + 1, rc.component[x]);
   });
-  grid.for_each(mask, [&](std::size_t g, std::size_t m) { out.labels.data[m] = cells[g]; });
+  out.sizes = rc.sizes;
   return out;
 }
 
 KeepLargestResult keep_largest_component(const Mask& mask, Connectivity connectivity) {
-  const Components c = connected_components(mask, connectivity);
   KeepLargestResult out;
   out.mask = Mask(mask.dims, mask.voxel_to_world, 0);
-  out.report.num_components = c.count();
-  if (c.count() == 0) return out;
-  const auto largest = std::max_element(c.sizes.begin(), c.sizes.end());  // first of equal maxima
-  const auto keep = static_cast<std::int32_t>(largest - c.sizes.begin() + 1);
-  for (std::size_t v = 0; v < mask.size(); ++v) out.mask.data[v] = c.labels.data[v] == keep ? 1 : 0;
+  const VoxelBox box = bounding_box(mask);
+  if (box.empty()) return out;
+  const RunComponents rc = mask_components(mask, box, connectivity);
+  const auto largest = std::max_element(rc.sizes.begin(), rc.sizes.end());  // first of equal maxima
+  const auto keep = static_cast<std::int32_t>(largest - rc.sizes.begin() + 1);
+  for_each_run(rc, [&](std::size_t x, int j, int k) {
+    if (rc.component[x] != keep) return;
+    std::uint8_t* dst = out.mask.data.data() + out.mask.index(box.begin[0], box.begin[1] + j, box.begin[2] + k);
+    std::fill(dst + rc.runs[x].i0, dst + rc.runs[x].i1 + 1, std::uint8_t{1});
+  });
+  out.report.num_components = static_cast<int>(rc.sizes.size());
   out.report.voxels_kept = *largest;
-  for (const std::int64_t s : c.sizes) out.report.voxels_removed += s;
+  for (const std::int64_t s : rc.sizes) out.report.voxels_removed += s;
   out.report.voxels_removed -= *largest;
   return out;
 }
 
 FillResult fill_cavities(const Mask& mask, Connectivity foreground) {
   FillResult out;
-  out.mask = Mask(mask.dims, mask.voxel_to_world, 0);
-  for (std::size_t v = 0; v < mask.size(); ++v) out.mask.data[v] = mask.data[v] ? 1 : 0;
+  out.mask = binary_copy(mask);
   const VoxelBox box = bounding_box(mask);
   if (box.empty()) return out;
-  // Background outside the foreground's box reaches the border along a straight line, so the
-  // frame around the box stands for "outside" and the flood starts from the box's outer layer.
-  const FramedGrid grid(box);
-  enum : std::uint8_t { background = 0, object = 1, outside = 2, cavity = 3 };
-  std::vector<std::uint8_t> cells(grid.cells(), outside);
-  grid.for_each(mask, [&](std::size_t g, std::size_t m) { cells[g] = mask.data[m] ? object : background; });
-  const auto offsets = grid.neighbour_offsets(foreground == Connectivity::six ? Connectivity::twenty_six : Connectivity::six);
-  std::vector<std::size_t> queue;
-  const std::array<int, 3> n{box.end[0] - box.begin[0], box.end[1] - box.begin[1], box.end[2] - box.begin[2]};
-  for (int k = 0; k < n[2]; ++k)
-    for (int j = 0; j < n[1]; ++j)
-      for (int i = 0; i < n[0]; ++i) {
-        const bool on_layer = i == 0 || j == 0 || k == 0 || i == n[0] - 1 || j == n[1] - 1 || k == n[2] - 1;
-        if (!on_layer && i == 1) i = n[0] - 2;  // skip the interior of the row
-        const std::size_t g = grid.at(i, j, k);
-        if (on_layer && cells[g] == background)
-          flood(cells, g, std::uint8_t{background}, std::uint8_t{outside}, offsets, queue, [](std::size_t) {});
-      }
-  grid.for_each(mask, [&](std::size_t g, std::size_t m) {
-    if (cells[g] == background) {
-      ++out.report.num_cavities;
-      out.report.voxels_filled +=
-          flood(cells, g, std::uint8_t{background}, std::uint8_t{cavity}, offsets, queue, [](std::size_t) {});
-    }
-    if (cells[g] == cavity) out.mask.data[m] = 1;
+  // Background outside the foreground's box reaches the border along a straight line, so a
+  // one-voxel frame of background around the box stands for "outside". The frame is one
+  // component (run 0, numbered 1); every other background component is a cavity.
+  const std::array<int, 3> n{box.end[0] - box.begin[0] + 2, box.end[1] - box.begin[1] + 2, box.end[2] - box.begin[2] + 2};
+  const Connectivity background = foreground == Connectivity::six ? Connectivity::twenty_six : Connectivity::six;
+  const RunComponents rc = run_components(n, background, [&](int j, int k, std::uint8_t* row) {
+    std::fill(row, row + n[0], std::uint8_t{1});
+    if (j == 0 || k == 0 || j == n[1] - 1 || k == n[2] - 1) return;
+    const std::uint8_t* src = mask.data.data() + mask.index(box.begin[0], box.begin[1] + j - 1, box.begin[2] + k - 1);
+    for (int i = 1; i < n[0] - 1; ++i) row[i] = src[i - 1] ? 0 : 1;
+  });
+  PELVIMESH_ASSERT(!rc.component.empty() && rc.component[0] == 1);
+  out.report.num_cavities = static_cast<int>(rc.sizes.size()) - 1;
+  for_each_run(rc, [&](std::size_t x, int j, int k) {
+    if (rc.component[x] == 1) return;
+    // Cavity runs never touch the frame, so i0 >= 1 and 1 <= j, k <= n - 2.
+    std::uint8_t* dst = out.mask.data.data() + out.mask.index(box.begin[0] - 1, box.begin[1] + j - 1, box.begin[2] + k - 1);
+    std::fill(dst + rc.runs[x].i0, dst + rc.runs[x].i1 + 1, std::uint8_t{1});
+    out.report.voxels_filled += rc.runs[x].i1 - rc.runs[x].i0 + 1;
   });
   return out;
 }
@@ -192,8 +239,7 @@ std::vector<std::array<int, 3>> structuring_offsets(const Mask& mask, const Clos
 
 Mask close_mask(const Mask& mask, const ClosingOptions& options) {
   const auto element = structuring_offsets(mask, options);
-  Mask out(mask.dims, mask.voxel_to_world, 0);
-  for (std::size_t v = 0; v < mask.size(); ++v) out.data[v] = mask.data[v] ? 1 : 0;
+  Mask out = binary_copy(mask);
   const VoxelBox box = bounding_box(mask);
   if (box.empty() || element.size() <= 1) return out;
   std::array<int, 3> reach{};

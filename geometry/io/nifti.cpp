@@ -192,12 +192,18 @@ void for_each_value(const Parsed& p, Fn&& fn) {
   const std::size_t n = static_cast<std::size_t>(p.dims[0]) * p.dims[1] * p.dims[2];
   const bool scaled = info.scl_slope != 0.0 && std::isfinite(info.scl_slope) && std::isfinite(info.scl_inter) &&
                       !(info.scl_slope == 1.0 && info.scl_inter == 0.0);
-  const FieldReader r(p.bytes, info.byte_swapped);
   auto run = [&](auto tag) {
     using T = decltype(tag);
     const std::size_t base = static_cast<std::size_t>(info.vox_offset);
-    for (std::size_t v = 0; v < n; ++v) {
-      const double raw = static_cast<double>(r.get<T>(base + v * sizeof(T)));
+    PELVIMESH_ASSERT(base + n * sizeof(T) <= p.bytes.size());  // checked by parse()
+    const std::uint8_t* src = p.bytes.data() + base;
+    for (std::size_t v = 0; v < n; ++v, src += sizeof(T)) {
+      std::uint8_t bytes[sizeof(T)];
+      std::memcpy(bytes, src, sizeof(T));
+      if (info.byte_swapped) std::reverse(bytes, bytes + sizeof(T));
+      T value;
+      std::memcpy(&value, bytes, sizeof(T));
+      const double raw = static_cast<double>(value);
       fn(v, scaled ? info.scl_slope * raw + info.scl_inter : raw);
     }
   };
@@ -365,17 +371,21 @@ NiftiInfo read_nifti_info(const std::string& path) { return parse(path).info; }
 LabelMap read_label_map(const std::string& path) {
   const Parsed p = parse(path);
   LabelMap out(p.dims, p.info.voxel_to_world);
-  std::string problem;
+  // The first offending value is remembered; its message is built once, after the loop.
+  double bad_value = 0.0;
+  bool non_integral = false, out_of_range = false;
   for_each_value(p, [&](std::size_t v, double value) {
-    if (!problem.empty()) return;
-    if (!(value == std::floor(value)))  // also catches NaN and infinities
-      problem = "not a label map (value " + number(value) + " is not an integer)";
-    else if (value < std::numeric_limits<std::int32_t>::min() || value > std::numeric_limits<std::int32_t>::max())
-      problem = "label " + number(value) + " outside the int32 range";
-    else
+    const bool integral = value == std::floor(value);  // false for NaN and infinities too
+    const bool in_range = value >= std::numeric_limits<std::int32_t>::min() && value <= std::numeric_limits<std::int32_t>::max();
+    if (integral && in_range) {
       out.data[v] = static_cast<std::int32_t>(value);
+    } else if (!non_integral && !out_of_range) {
+      bad_value = value;
+      (integral ? out_of_range : non_integral) = true;
+    }
   });
-  if (!problem.empty()) throw FileError(path, problem);
+  if (non_integral) throw FileError(path, "not a label map (value " + number(bad_value) + " is not an integer)");
+  if (out_of_range) throw FileError(path, "label " + number(bad_value) + " outside the int32 range");
   return out;
 }
 

@@ -320,15 +320,19 @@ TEST_CASE("morphology: the real AMOS label map") {
   FillResult f6, f26;
   const double t_c6 = milliseconds([&] { c6 = connected_components(organs, Connectivity::six); });
   const double t_c26 = milliseconds([&] { c26 = connected_components(organs, Connectivity::twenty_six); });
+  KeepLargestResult k26;
+  const double t_k26 = milliseconds([&] { k26 = keep_largest_component(organs, Connectivity::twenty_six); });
   const double t_f26 = milliseconds([&] { f26 = fill_cavities(organs, Connectivity::twenty_six); });
   const double t_f6 = milliseconds([&] { f6 = fill_cavities(organs, Connectivity::six); });
   const double t_close = milliseconds([&] { (void)close_mask(bladder, {2.0}); });
-  MESSAGE("512x512x82 organs: components 6 " << t_c6 << " ms, 26 " << t_c26 << " ms; fill (fg 26) " << t_f26
+  MESSAGE("512x512x82 organs: components 6 " << t_c6 << " ms, 26 " << t_c26 << " ms; keep largest (26) " << t_k26 << " ms; fill (fg 26) " << t_f26
                                              << " ms, (fg 6) " << t_f6 << " ms; bladder closing r=2 " << t_close << " ms");
   CHECK(c6.count() == 5);
   CHECK(c6.sizes == std::vector<std::int64_t>{58573, 1, 730223, 1, 4});
   CHECK(c26.count() == 4);
   CHECK(c26.sizes == std::vector<std::int64_t>{58573, 1, 730227, 1});
   CHECK(f26.report.voxels_filled == 894);
+  CHECK(k26.report.voxels_kept == 730227);
+  CHECK(k26.report.voxels_removed == 58573 + 2);
   CHECK(f6.report.voxels_filled == 719);
 }

@@ -421,6 +421,36 @@ TEST_CASE("nifti: files truncated anywhere throw FileError, never crash") {
     }
 }
 
+TEST_CASE("nifti: random header corruption gives a volume or a FileError, nothing else") {
+  Rng rng(11);
+  for (int version : {1, 2}) {
+    RawImage im;
+    im.version = version, im.datatype = 4, im.qform_code = 1, im.sform_code = 1;
+    im.quatern = {0.1, 0.2, 0.3, 1, 2, 3};
+    im.srow = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
+    im.data = encode(sample_values<std::int16_t>(), false);
+    const Bytes full = build(im);
+    const std::size_t header = version == 1 ? 348 : 540;
+    int read = 0, refused = 0;
+    for (int trial = 0; trial < 1500; ++trial) {
+      Bytes b = full;
+      const int flips = 1 + static_cast<int>(rng.below(4));
+      for (int f = 0; f < flips; ++f) b[rng.below(header)] = static_cast<std::uint8_t>(rng.below(256));
+      const std::string path = write_raw("fuzz.nii", b);
+      try {
+        const ScalarField f = read_scalar_image(path);
+        CHECK(f.data.size() == static_cast<std::size_t>(f.dims[0]) * f.dims[1] * f.dims[2]);
+        ++read;
+      } catch (const FileError& e) {
+        CHECK(std::string(e.what()).find(path) == 0);
+        ++refused;
+      }
+    }
+    CHECK(read > 0);
+    CHECK(refused > 0);
+  }
+}
+
 // Reference values: nibabel 5.0.0 (img.affine, img.shape, numpy.unique counts), computed once.
 TEST_CASE("nifti: the real AMOS label map (CT, LAS, qform only)") {
   const std::string path = real_mask("amos_0013_ct_labels.nii.gz");
