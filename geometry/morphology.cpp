@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include <Eigen/Dense>  // Volume::spacing / voxel_volume
@@ -25,7 +26,7 @@ struct RunComponents {
   std::vector<std::int32_t> component;     // per run, 1-based, numbered by first voxel
   std::vector<std::int64_t> sizes;         // per component
 
-  int row(int j, int k) const { return j + n[1] * k; }
+  std::size_t row(int j, int k) const { return static_cast<std::size_t>(j) + static_cast<std::size_t>(n[1]) * k; }
 };
 
 class UnionFind {
@@ -79,7 +80,7 @@ RunComponents run_components(std::array<int, 3> n, Connectivity connectivity, Fi
       for (const auto& [dj, dk] : earlier) {
         const int oj = j + dj, ok = k + dk;
         if (oj < 0 || ok < 0 || oj >= n[1]) continue;
-        const int r = rc.row(oj, ok);
+        const std::size_t r = rc.row(oj, ok);
         std::size_t a = mine_begin, b = rc.row_begin[r];
         const std::size_t b_end = rc.row_begin[r + 1];
         while (a < mine_end && b < b_end) {  // two sorted run lists: merge-walk
@@ -111,7 +112,7 @@ template <class Fn>
 void for_each_run(const RunComponents& rc, Fn&& fn) {
   for (int k = 0; k < rc.n[2]; ++k)
     for (int j = 0; j < rc.n[1]; ++j) {
-      const int r = rc.row(j, k);
+      const std::size_t r = rc.row(j, k);
       for (std::size_t x = rc.row_begin[r]; x < rc.row_begin[r + 1]; ++x) fn(x, j, k);
     }
 }
@@ -284,9 +285,14 @@ CropResult crop_to_bounding_box(const Mask& mask, int padding) {
   if (box.empty()) throw InputError("crop_to_bounding_box: the mask is empty");
   CropResult out;
   std::array<int, 3> dims{};
+  std::int64_t voxels = 1;
   for (int d = 0; d < 3; ++d) {
+    const std::int64_t size = std::int64_t{box.end[d]} - box.begin[d] + 2 * std::int64_t{padding};
+    voxels *= size;
+    if (voxels > std::numeric_limits<std::int32_t>::max())
+      throw InputError("crop padding: " + std::to_string(padding) + " voxels makes the image too large");
     out.origin[d] = box.begin[d] - padding;
-    dims[d] = box.end[d] - box.begin[d] + 2 * padding;
+    dims[d] = static_cast<int>(size);
   }
   out.mask = Mask(dims, translated(mask.voxel_to_world, out.origin), 0);
   for (int k = box.begin[2]; k < box.end[2]; ++k)

@@ -14,7 +14,7 @@
 namespace pm::geo {
 namespace {
 
-constexpr std::int64_t max_voxels = std::int64_t{1} << 31;
+constexpr std::int64_t max_voxels = (std::int64_t{1} << 31) - 1;  // Volume indexes axes with int
 
 // Field offsets of the two header layouts (nifti1.h / nifti2.h).
 struct Layout {
@@ -124,7 +124,7 @@ Parsed parse(const std::string& path) {
     voxels *= info.dim[d];  // each factor <= 2^31 after the check below, so no overflow
     if (info.dim[d] > max_voxels || voxels > max_voxels)
       throw FileError(path, "image too large (" + std::to_string(info.dim[0]) + " x " + std::to_string(info.dim[1]) +
-                                " x " + std::to_string(info.dim[2]) + " voxels, limit 2^31)");
+                                " x " + std::to_string(info.dim[2]) + " voxels, limit 2^31 - 1)");
   }
   for (int d = 0; d < 3; ++d) p.dims[d] = static_cast<int>(info.dim[d]);
 

@@ -9,7 +9,7 @@
 //   - voxel -> world (RAS+ mm, METHOD.md §2): the sform when sform_code > 0, else the qform when
 //     qform_code > 0, else diag(pixdim[1..3]) (non-positive pixdims read as 1).
 //   Every problem with a file throws pm::FileError(path, one-line problem): not NIfTI, .hdr/.img
-//   pairs (unsupported), bad or 4-D dims, more than 2^31 voxels, unsupported datatype, vox_offset
+//   pairs (unsupported), bad or 4-D dims, 2^31 voxels or more, unsupported datatype, vox_offset
 //   past the end, data shorter than the header promises, corrupt gzip, singular affine, and (for
 //   label maps) non-integral or out-of-int32 values.
 //

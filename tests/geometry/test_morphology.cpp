@@ -289,6 +289,7 @@ TEST_CASE("morphology: crop keeps world coordinates, padding may leave the image
   CHECK((tight.mask.world(0, 0, 0) - m.world(0, 3, 2)).norm() < 1e-12);
   CHECK_THROWS_AS(crop_to_bounding_box(Mask({2, 2, 2}, A, 0), 1), InputError);
   CHECK_THROWS_AS(crop_to_bounding_box(m, -1), InputError);
+  CHECK_THROWS_AS(crop_to_bounding_box(m, 1 << 20), InputError);
 }
 
 // Reference values from scipy.ndimage (label on the (k, j, i)-transposed array so that its

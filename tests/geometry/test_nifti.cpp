@@ -366,6 +366,8 @@ TEST_CASE("nifti: bad files throw FileError naming the file") {
   check_throws_naming(variant("huge2.nii", [](RawImage& im) {
     im.version = 2, im.dim = {3, std::int64_t{1} << 40, std::int64_t{1} << 40, std::int64_t{1} << 40, 1, 1, 1, 1};
   }), "too large");
+  check_throws_naming(variant("long2.nii", [](RawImage& im) { im.version = 2, im.dim = {3, std::int64_t{1} << 31, 1, 1, 1, 1, 1, 1}; }),
+                      "too large");
   check_throws_naming(variant("complex.nii", [](RawImage& im) { im.datatype = 32; }), "unsupported datatype 32");
   check_throws_naming(variant("rgb.nii", [](RawImage& im) { im.datatype = 128; }), "unsupported datatype 128");
   RawImage far = good;
