@@ -121,8 +121,9 @@ Parsed parse(const std::string& path) {
     if (info.dim[d - 1] > 1) throw FileError(path, std::to_string(d) + "-D image, expected 3-D");
   std::int64_t voxels = 1;
   for (int d = 0; d < 3; ++d) {
-    voxels *= info.dim[d];  // each factor <= 2^31 after the check below, so no overflow
-    if (info.dim[d] > max_voxels || voxels > max_voxels)
+    // Both factors are <= 2^31 - 1 when multiplied, so the int64 product cannot overflow.
+    const bool too_large = info.dim[d] > max_voxels || (voxels *= info.dim[d]) > max_voxels;
+    if (too_large)
       throw FileError(path, "image too large (" + std::to_string(info.dim[0]) + " x " + std::to_string(info.dim[1]) +
                                 " x " + std::to_string(info.dim[2]) + " voxels, limit 2^31 - 1)");
   }
@@ -392,7 +393,12 @@ LabelMap read_label_map(const std::string& path) {
 ScalarField read_scalar_image(const std::string& path) {
   const Parsed p = parse(path);
   ScalarField out(p.dims, p.info.voxel_to_world);
-  for_each_value(p, [&](std::size_t v, double value) { out.data[v] = static_cast<float>(value); });
+  constexpr double float_max = std::numeric_limits<float>::max();
+  for_each_value(p, [&](std::size_t v, double value) {
+    // Out-of-range double -> float conversion is undefined behaviour; saturate to +-infinity.
+    constexpr float inf = std::numeric_limits<float>::infinity();
+    out.data[v] = std::abs(value) <= float_max || std::isnan(value) ? static_cast<float>(value) : value > 0 ? inf : -inf;
+  });
   return out;
 }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <map>
 
 #include <Eigen/Geometry>
@@ -341,6 +342,16 @@ TEST_CASE("nifti: scl_slope / scl_inter") {
   CHECK(read_scalar_image(write_raw("slope0.nii", build(im))).data[1] == values[1]);
   im.slope = 0.5, im.inter = 0;
   check_throws_naming(write_raw("halves.nii", build(im)), "not a label map");
+  // float64 beyond the float range saturates instead of overflowing.
+  RawImage wide;
+  wide.datatype = 64;
+  std::vector<double> huge(24, 1e300);
+  huge[1] = -1e300;
+  wide.data = encode(huge, false);
+  const ScalarField h = read_scalar_image(write_raw("huge64.nii", build(wide)));
+  CHECK(h.data[0] == std::numeric_limits<float>::infinity());
+  CHECK(h.data[1] == -std::numeric_limits<float>::infinity());
+  check_throws_naming(write_raw("huge64.nii", build(wide)), "int32 range");
 }
 
 TEST_CASE("nifti: bad files throw FileError naming the file") {
