@@ -39,23 +39,33 @@ Bytes gunzip(const Bytes& data, const std::string& path, std::uint64_t max_bytes
   if (inflateInit2(&zs, 16 + MAX_WBITS) != Z_OK) throw FileError(path, "zlib initialisation failed");
   zs.next_in = const_cast<Bytef*>(data.data());
   zs.avail_in = static_cast<uInt>(data.size());
-  Bytes out;
-  std::uint8_t buffer[1 << 16];
+  // Inflate straight into the output, sized from the gzip trailer (ISIZE, the last member's size
+  // mod 2^32) and grown when that guess is short.
+  std::uint64_t guess = 1 << 16;
+  if (data.size() >= 18) {
+    std::uint32_t isize;
+    std::memcpy(&isize, data.data() + data.size() - 4, 4);
+    guess = std::max<std::uint64_t>(guess, isize + 1ULL);
+  }
+  Bytes out(static_cast<std::size_t>(std::min(guess, max_bytes + 1)));
+  std::size_t produced = 0;
   for (;;) {
-    zs.next_out = buffer;
-    zs.avail_out = sizeof buffer;
+    if (produced == out.size()) out.resize(static_cast<std::size_t>(std::min<std::uint64_t>(2 * out.size(), max_bytes + 1)));
+    zs.next_out = out.data() + produced;
+    const std::size_t room = std::min<std::size_t>(out.size() - produced, 1u << 30);
+    zs.avail_out = static_cast<uInt>(room);
     const int ret = inflate(&zs, Z_NO_FLUSH);
-    const std::size_t produced = sizeof buffer - zs.avail_out;
-    out.insert(out.end(), buffer, buffer + produced);
+    const std::size_t got = room - zs.avail_out;
+    produced += got;
     std::string problem;
-    if (out.size() > max_bytes)
-      problem = "inflated size exceeds the limit of " + std::to_string(max_bytes) + " bytes";
+    if (produced > max_bytes)
+      (problem = "inflated size exceeds the limit of ").append(std::to_string(max_bytes)).append(" bytes");
     else if (ret == Z_STREAM_END) {
       // Concatenated members are valid gzip; trailing zero padding is ignored.
       while (zs.avail_in > 0 && *zs.next_in == 0) ++zs.next_in, --zs.avail_in;
       if (zs.avail_in == 0) break;
       if (inflateReset(&zs) != Z_OK) problem = "corrupt gzip data";
-    } else if (ret == Z_BUF_ERROR || (ret == Z_OK && zs.avail_in == 0 && produced < sizeof buffer))
+    } else if (ret == Z_BUF_ERROR || (ret == Z_OK && zs.avail_in == 0 && got < room))
       problem = "truncated gzip data";
     else if (ret != Z_OK)
       problem = "corrupt gzip data";
@@ -65,6 +75,7 @@ Bytes gunzip(const Bytes& data, const std::string& path, std::uint64_t max_bytes
     }
   }
   inflateEnd(&zs);
+  out.resize(produced);
   return out;
 }
 
