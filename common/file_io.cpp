@@ -116,11 +116,13 @@ void write_atomic_impl(const std::string& path, const void* data, std::size_t si
   if (fs::is_directory(path, ec)) throw FileError(path, "is a directory");
   const fs::path target(path);
   const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
-  if (!fs::is_directory(dir, ec)) throw FileError(path, "directory " + dir.string() + " does not exist");
+  if (!fs::is_directory(dir, ec)) throw FileError(path, std::string("directory ").append(dir.string()).append(" does not exist"));
   std::random_device rd;
-  const std::string tmp = (dir / ("." + target.filename().string() + ".tmp" + std::to_string(::getpid()) + "-" +
-                                  std::to_string(rd())))
-                              .string();
+  // A hidden name unique to this process and call (the name never reaches the output's bytes).
+  std::string name(1, '.');
+  name.append(target.filename().string()).append(".tmp").append(std::to_string(::getpid()));
+  name.append("-").append(std::to_string(rd()));
+  const std::string tmp = (dir / name).string();
   std::FILE* f = std::fopen(tmp.c_str(), "wb");
   if (!f) throw FileError(path, std::string("cannot write: ") + std::strerror(errno));
   const bool ok = (size == 0 || std::fwrite(data, 1, size, f) == size) && std::fflush(f) == 0;
@@ -132,7 +134,7 @@ void write_atomic_impl(const std::string& path, const void* data, std::size_t si
   fs::rename(tmp, target, ec);
   if (ec) {
     fs::remove(tmp, ec);
-    throw FileError(path, "cannot rename temporary file into place: " + ec.message());
+    throw FileError(path, std::string("cannot rename temporary file into place: ").append(ec.message()));
   }
 }
 
