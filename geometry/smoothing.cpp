@@ -88,3 +88,17 @@ Mesh hc_smooth(const Mesh& mesh, const HcSmoothOptions& options) {
 }
 
 }  // namespace pm::geo
+
+namespace pm::geo {
+
+Mesh smooth(const Mesh& mesh, Smoother smoother) {
+  switch (smoother) {
+    case Smoother::laplacian: return laplacian_smooth(mesh);
+    case Smoother::taubin: return taubin_smooth(mesh);
+    case Smoother::hc: return hc_smooth(mesh);
+    case Smoother::none: break;
+  }
+  return mesh;
+}
+
+}  // namespace pm::geo

@@ -38,3 +38,11 @@ struct HcSmoothOptions {
 Mesh hc_smooth(const Mesh& mesh, const HcSmoothOptions& options = {});
 
 }  // namespace pm::geo
+
+namespace pm::geo {
+
+// The classic post-processing choices of the paper's Table 3, with the defaults above.
+enum class Smoother { none, laplacian, taubin, hc };
+Mesh smooth(const Mesh& mesh, Smoother smoother);
+
+}  // namespace pm::geo

@@ -2,11 +2,15 @@
 
 namespace pm::cli {
 
+int run_info(int argc, char** argv);
+int run_surface(int argc, char** argv);
 int run_demo(int argc, char** argv);
 
 const std::vector<Command>& commands() {
   static const std::vector<Command> list = {
-      {"demo", "run the main job on the bundled sample (what exists so far)", run_demo},
+      {"info", "describe a NIfTI label map or a surface mesh", run_info},
+      {"surface", "classic surface of one organ: marching cubes, slice interpolation, smoothing", run_surface},
+      {"demo", "run the main job on the bundled sample", run_demo},
   };
   return list;
 }

@@ -1,0 +1,92 @@
+// pelvimesh surface: the classic pipeline (marching cubes, optional slice interpolation and
+// smoothing) from a label map to a closed surface in world mm.
+#include <iostream>
+
+#include "geometry/io/mesh_io.h"
+#include "geometry/io/nifti.h"
+#include "geometry/labels.h"
+#include "geometry/smoothing.h"
+#include "recon/cli/args.h"
+#include "recon/cli/label_args.h"
+#include "recon/cli/outputs.h"
+#include "recon/initial_surface.h"
+#include "recon/organ_summary.h"
+
+namespace pm::cli {
+
+namespace {
+
+geo::Smoother parse_smoother(const std::string& s) {
+  if (s == "none") return geo::Smoother::none;
+  if (s == "laplacian") return geo::Smoother::laplacian;
+  if (s == "taubin") return geo::Smoother::taubin;
+  if (s == "hc") return geo::Smoother::hc;
+  throw UsageError("--smooth: expected none, laplacian, taubin or hc, got '" + s + "'");
+}
+
+}  // namespace
+
+int run_surface(int argc, char** argv) {
+  return run_guarded("surface", [&] {
+    std::vector<std::string> inputs;
+    std::string label, output, json_path, smooth = "none";
+    bool interpolate = false, strict = false, force = false;
+    int factor = 0;
+    ArgParser args("surface",
+                   "Extracts a closed surface (world mm) of one organ from a label map: largest component,\n"
+                   "cavities filled, marching cubes on the voxels or on the shape-based interpolation of the\n"
+                   "slices, then optional smoothing (Laplacian 0.5 x 10, Taubin 0.5/-0.53 x 10, HC 0.1/0.5 x 10).");
+    args.positional("MASK", "label map or binary mask (.nii / .nii.gz)", &inputs);
+    args.option("label", 0, "N[,M...]", "label(s) of the organ; default: the only label present", &label);
+    args.option("smooth", 0, "METHOD", "none, laplacian, taubin or hc", &smooth);
+    args.flag("interpolate", "marching cubes on the signed distance interpolated between slices", &interpolate);
+    args.option("factor", 0, "K", "new slices per thick slice with --interpolate (0: about isotropic)", &factor);
+    args.option("output", 'o', "OUT", "surface file (.stl, .obj, .ply, .off, .vtk)", &output);
+    args.option("json", 0, "FILE", "write a JSON summary", &json_path);
+    args.flag("strict", "fail when the mask has several components instead of keeping the largest", &strict);
+    args.flag("force", "replace existing output files", &force);
+    if (!args.parse(argc, argv, 2)) return 0;
+    if (output.empty()) throw UsageError("missing -o OUT");
+    const geo::Smoother smoother = parse_smoother(smooth);
+    check_output(output, inputs, force);
+    if (!json_path.empty()) check_output(json_path, inputs, force);
+
+    const std::string& mask_path = inputs[0];
+    const geo::LabelMap labels = geo::read_label_map(mask_path);
+    std::vector<int> selected;
+    if (label.empty()) {
+      const auto stats = geo::label_stats(labels);
+      if (stats.size() != 1)
+        throw UsageError(mask_path + " holds " + std::to_string(stats.size()) + " labels: choose one with --label");
+      selected = {stats[0].label};
+    } else {
+      selected = parse_organs(label, "")[0].labels;
+    }
+    recon::InitialSurfaceOptions options;
+    options.method = interpolate ? recon::SurfaceMethod::slice_interpolation : recon::SurfaceMethod::marching_cubes;
+    options.interpolation_factor = factor;
+    options.strict = strict;
+    const recon::InitialSurface initial = recon::initial_surface(labels, selected, mask_path, options);
+    for (const auto& w : initial.warnings) std::cerr << "pelvimesh surface: warning: " << w << "\n";
+    const geo::Mesh mesh = geo::smooth(initial.mesh, smoother);
+    const recon::SurfaceFacts facts = recon::surface_facts(mesh, initial.mask);
+    geo::write_mesh(output, mesh);
+    std::cout << output << ": " << facts.report.summary() << "\n"
+              << "  volume " << facts.volume_ml << " mL (mask " << facts.mask_volume_ml << " mL), native DSC "
+              << facts.native_dsc << (facts.report.fe_ready() ? ", FE-ready" : ", NOT FE-ready") << "\n";
+    if (!json_path.empty()) {
+      Json j = recon::to_json(facts);
+      j["input"] = mask_path;
+      j["output"] = output;
+      j["smooth"] = smooth;
+      j["interpolate"] = interpolate;
+      Json warnings = Json::array();
+      for (const auto& w : initial.warnings) warnings.push_back(w);
+      j["warnings"] = warnings;
+      write_json(json_path, j);
+    }
+    return 0;
+  });
+}
+
+}  // namespace pm::cli
