@@ -279,6 +279,33 @@ Mask close_mask(const Mask& mask, const ClosingOptions& options) {
   return out;
 }
 
+Mask open_mask(const Mask& mask, const ClosingOptions& options) {
+  const auto element = structuring_offsets(mask, options);
+  const VoxelBox box = bounding_box(mask);
+  if (box.empty() || element.size() <= 1) return binary_copy(mask);
+  Mask eroded(mask.dims, mask.voxel_to_world, 0);
+  for (int k = box.begin[2]; k < box.end[2]; ++k)
+    for (int j = box.begin[1]; j < box.end[1]; ++j)
+      for (int i = box.begin[0]; i < box.end[0]; ++i) {
+        if (!mask.at(i, j, k)) continue;
+        bool inside = true;
+        for (const auto& o : element)
+          if (!mask.contains(i + o[0], j + o[1], k + o[2]) || !mask.at(i + o[0], j + o[1], k + o[2])) {
+            inside = false;
+            break;
+          }
+        eroded.at(i, j, k) = inside;
+      }
+  // Dilating the erosion only reaches voxels that every offset test above found inside the mask.
+  Mask out(mask.dims, mask.voxel_to_world, 0);
+  for (int k = box.begin[2]; k < box.end[2]; ++k)
+    for (int j = box.begin[1]; j < box.end[1]; ++j)
+      for (int i = box.begin[0]; i < box.end[0]; ++i)
+        if (eroded.at(i, j, k))
+          for (const auto& o : element) out.at(i + o[0], j + o[1], k + o[2]) = 1;
+  return out;
+}
+
 CropResult crop_to_bounding_box(const Mask& mask, int padding) {
   if (padding < 0) throw InputError("crop padding: expected >= 0, got " + std::to_string(padding));
   const VoxelBox box = bounding_box(mask);

@@ -83,6 +83,11 @@ std::vector<std::array<int, 3>> structuring_offsets(const Mask& mask, const Clos
 // Throws InputError for a negative or non-finite radius.
 Mask close_mask(const Mask& mask, const ClosingOptions& options);
 
+// Erosion then dilation with the same element (the options are shared with closing); beyond the
+// border counts as background, so voxels within reach of the border are eroded. Removes bridges
+// and spurs thinner than the element.
+Mask open_mask(const Mask& mask, const ClosingOptions& options);
+
 struct CropResult {
   Mask mask;                    // voxel_to_world updated: every kept voxel keeps its world position
   std::array<int, 3> origin{};  // index in the input of the cropped voxel (0, 0, 0); may be < 0

@@ -25,6 +25,21 @@ bool touches_border(const geo::Mask& m) {
   return false;
 }
 
+// Marching cubes on the mask or on its slice interpolation; inner shells (a background pocket
+// touching the outside only diagonally) are dropped, keeping the outer surface.
+geo::Mesh extract(const geo::Mask& mask, const InitialSurfaceOptions& options) {
+  geo::Mesh mesh;
+  if (options.method == SurfaceMethod::marching_cubes) {
+    mesh = geo::marching_cubes(mask);
+  } else {
+    geo::SliceInterpolationOptions si;
+    si.factor = options.interpolation_factor;
+    mesh = geo::marching_cubes(geo::interpolate_slices(mask, si), 0.0f);
+  }
+  if (geo::check_mesh(mesh).components > 1) mesh = geo::keep_largest_component(mesh).mesh;
+  return mesh;
+}
+
 }  // namespace
 
 InitialSurface initial_surface(const geo::LabelMap& labels, const std::vector<int>& selected, const std::string& source,
@@ -51,7 +66,7 @@ InitialSurface initial_surface(const geo::Mask& input, const std::string& source
   // Work on the organ's bounding box plus a margin for the surface and the interpolation; world
   // coordinates are unchanged.
   geo::KeepLargestResult largest =
-      geo::keep_largest_component(geo::crop_to_bounding_box(input, 2).mask, geo::Connectivity::six);
+      geo::keep_largest_component(geo::crop_to_bounding_box(input, 5).mask, geo::Connectivity::six);
   out.components = largest.report.num_components;
   out.voxels_removed = largest.report.voxels_removed;
   if (out.components > 1) {
@@ -71,23 +86,51 @@ InitialSurface initial_surface(const geo::Mask& input, const std::string& source
   out.mask = std::move(filled.mask);
   if (out.touches_border) out.warnings.push_back("the organ touches the image border: its surface is closed there");
 
-  if (options.method == SurfaceMethod::marching_cubes) {
-    out.mesh = geo::marching_cubes(out.mask);
-  } else {
-    geo::SliceInterpolationOptions si;
-    si.factor = options.interpolation_factor;
-    out.mesh = geo::marching_cubes(geo::interpolate_slices(out.mask, si), 0.0f);
+  out.mesh = extract(out.mask, options);
+  int genus = geo::check_mesh(out.mesh).genus;
+  if (genus > 0 && options.remove_handles) {
+    // Handles come from thin bridges (removed by opening) or tunnels (filled by closing) in the
+    // segmentation, often between thick slices. Try both with growing balls and keep the candidate
+    // that reaches genus 0 while changing the fewest voxels. The cleaned mask itself stays the
+    // reference for the native DSC, so the cost of the repair stays visible.
+    const int found = genus;
+    const std::int64_t base = geo::count_foreground(out.mask);
+    struct Candidate {
+      bool opening;
+      geo::ClosingOptions element;
+    };
+    std::vector<Candidate> candidates;
+    for (double r : {1.0, 1.5, 2.0})
+      for (bool opening : {false, true}) candidates.push_back({opening, {.radius = r}});
+    // In-plane balls (mm radius below the slice spacing) close tunnels within thick slices.
+    for (double r : {2.0, 4.0, 6.0}) candidates.push_back({false, {.radius = r, .unit = geo::RadiusUnit::mm}});
+    std::int64_t best_change = -1;
+    for (const Candidate& c : candidates) {
+      geo::Mask repaired = c.opening ? geo::open_mask(out.mask, c.element) : geo::close_mask(out.mask, c.element);
+      // An opening that cuts the organ in pieces would drop anatomy: not a repair.
+      if (c.opening && geo::connected_components(repaired, geo::Connectivity::six).count() != 1) continue;
+      const std::int64_t change = std::abs(geo::count_foreground(repaired) - base);
+      if (genus == 0 && change >= best_change) continue;
+      geo::Mesh candidate = extract(repaired, options);
+      const int g = geo::check_mesh(candidate).genus;
+      if (g >= 0 && (g < genus || (g == genus && change < best_change))) {
+        out.mesh = std::move(candidate);
+        genus = g;
+        best_change = change;
+        out.handle_repair = c.opening ? "opening" : "closing";
+        out.handle_repair_radius = c.element.radius;
+        out.handle_repair_unit = c.element.unit == geo::RadiusUnit::mm ? "mm" : "voxels";
+        out.voxels_changed_by_repair = change;
+      }
+    }
+    if (!out.handle_repair.empty())
+      out.warnings.push_back("removed " + std::to_string(found - genus) + " handle(s) by " + out.handle_repair +
+                             " the mask (ball radius " + std::to_string(out.handle_repair_radius).substr(0, 3) + " " +
+                             out.handle_repair_unit + ", " + std::to_string(out.voxels_changed_by_repair) +
+                             " voxels changed)");
   }
-  // A diagonal-only background pocket can still give an inner shell: keep the outer surface.
-  const int shells = geo::check_mesh(out.mesh).components;
-  if (shells > 1) {
-    out.mesh = geo::keep_largest_component(out.mesh).mesh;
-    out.warnings.push_back("dropped " + std::to_string(shells - 1) + " inner surface shell(s)");
-  }
-  const geo::MeshReport report = geo::check_mesh(out.mesh);
-  if (report.genus > 0)
-    out.warnings.push_back("the surface has genus " + std::to_string(report.genus) +
-                           " (a handle or tunnel through the mask)");
+  if (genus > 0)
+    out.warnings.push_back("the surface has genus " + std::to_string(genus) + " (a handle or tunnel through the mask)");
   return out;
 }
 

@@ -6,7 +6,9 @@
 //   * several 6-connected components (marching cubes joins voxels through faces only): the
 //     largest is kept, or InputError under `strict`;
 //   * enclosed cavities: filled (the surface would otherwise have inner shells);
-//   * a mask touching the image border: a warning (the organ is probably cut by the field of view).
+//   * a mask touching the image border: a warning (the organ is probably cut by the field of view);
+//   * handles (genus > 0: thin bridges or tunnels): the mask is opened or closed with the smallest
+//     ball that gives a genus-0 surface; the cleaned, unrepaired mask is what `mask` returns.
 // Throws InputError naming `source` when the label is absent, the mask is empty, or the organ is
 // too small to reconstruct (fewer than `min_voxels` voxels).
 #pragma once
@@ -25,17 +27,22 @@ struct InitialSurfaceOptions {
   SurfaceMethod method = SurfaceMethod::marching_cubes;
   int interpolation_factor = 0;  // new slices per thick slice; 0: about isotropic
   bool strict = false;           // fail instead of keeping the largest of several components
+  bool remove_handles = true;    // open or close the mask (balls of 1..3 voxels) until genus 0
   int min_voxels = 8;
 };
 
 struct InitialSurface {
-  geo::Mask mask;  // the cleaned mask, cropped to the organ's bounding box + 2 voxels (same world grid)
+  geo::Mask mask;  // the cleaned mask, cropped to the organ's bounding box + 5 voxels (same world grid)
   geo::Mesh mesh;  // closed surface in world mm (outward)
   int components = 0;                 // 6-connected components before cleaning
   std::int64_t voxels_removed = 0;    // in the components that were dropped
   int cavities_filled = 0;
   std::int64_t voxels_filled = 0;
   bool touches_border = false;
+  std::string handle_repair;                // "closing" or "opening" when handles were removed
+  double handle_repair_radius = 0;          // its ball radius ...
+  std::string handle_repair_unit;           // ... in "voxels" or "mm"
+  std::int64_t voxels_changed_by_repair = 0;
   std::vector<std::string> warnings;  // one line each, for stderr and the JSON summary
 };
 
