@@ -45,7 +45,8 @@ Bytes gunzip(const Bytes& data, const std::string& path, std::uint64_t max_bytes
   if (data.size() >= 18) {
     std::uint32_t isize;
     std::memcpy(&isize, data.data() + data.size() - 4, 4);
-    guess = std::max<std::uint64_t>(guess, isize + 1ULL);
+    // Deflate never exceeds a ratio of 1032:1, so a corrupt trailer cannot ask for more.
+    guess = std::max<std::uint64_t>(guess, std::min<std::uint64_t>(isize + 1ULL, 1032ULL * data.size()));
   }
   Bytes out(static_cast<std::size_t>(std::min(guess, max_bytes + 1)));
   std::size_t produced = 0;
