@@ -1,0 +1,49 @@
+// The shared objective of the paper (eq. 3-7, ../shared/METHOD.md §4) for one mesh against one
+// target point cloud, split into its structure step (sampling, nearest neighbours: off the tape)
+// and its value step (the differentiable terms). Cold-start fitting, stage-2 training and
+// inference refinement all evaluate it through this one function.
+#pragma once
+
+#include <vector>
+
+#include "autodiff/autodiff.h"
+#include "common/rng.h"
+#include "geometry/point_grid.h"
+#include "optim/losses/mesh_losses.h"
+
+namespace pm::optim {
+
+struct ObjectiveWeights {
+  double chamfer = 1.0;
+  double edge = 1.0;      // alpha
+  double laplacian = 0.1;  // beta
+  double normal = 0.01;   // gamma
+  double normal_consistency = 0.0;  // optional regulariser, off in the paper's objective
+};
+
+// A target: points (with unit normals) sampled on the organ's initial surface, in the frame the
+// mesh is optimised in (canonical units), and the grid that finds their nearest neighbours.
+struct Target {
+  ad::Matrix<float> points;   // #Q x 3
+  ad::Matrix<float> normals;  // #Q x 3
+  geo::PointGrid<float> grid;
+
+  Target(ad::Matrix<float> points, ad::Matrix<float> normals);
+};
+
+struct ObjectiveOptions {
+  ObjectiveWeights weights;
+  int mesh_samples = 5000;  // points resampled on the mesh each evaluation; 0: use the vertices
+};
+
+struct ObjectiveTerms {
+  ad::Tensor<float> total, chamfer, edge, laplacian, normal, normal_consistency;
+};
+
+// Evaluates the objective for vertex positions V (#V x 3 on the tape) of a mesh with
+// connectivity `structure`; `rng` draws the mesh samples. The values of every term are on the
+// tape (terms with weight 0 are not computed and stay invalid).
+ObjectiveTerms evaluate_objective(const ad::Tensor<float>& V, const MeshStructure& structure, const Target& target,
+                                  const ObjectiveOptions& options, Rng& rng);
+
+}  // namespace pm::optim
