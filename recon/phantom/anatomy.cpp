@@ -169,14 +169,35 @@ AnatomyParams sample_anatomy(Rng& rng) {
   ut.scale = 1.0;
   ut.scale = std::cbrt(ut.target_volume_ml * 1000.0 / make_uterus(ut).volume_estimate());
 
-  // Rectum: behind the cervix, along the sacral curve.
+  // A full bladder tips the uterus back: rotate it posteriorly about the os (5 degree steps)
+  // until its axis stays clear of the undented bladder by 60% of its half-thickness.
+  BladderParams undented = bl;
+  undented.dent_depth = 0.0;
+  const StarShape plain_bladder = make_bladder(undented, Eigen::Vector3d::UnitZ());
+  ut.sampled_version_deg = ut.version_deg;
+  const auto uterus_clear = [&] {
+    const SweptTube tube = make_uterus(ut);
+    for (Eigen::Index i = 0; i < tube.centreline().rows(); ++i)
+      if (plain_bladder.value(tube.centreline().row(i).transpose()) < 0.6 * tube.half_n(static_cast<int>(i))) return false;
+    return true;
+  };
+  while (!uterus_clear() && ut.version_deg > -60.0) ut.version_deg -= 5.0;
+
+  // Rectum: behind the lower uterus (cervix and isthmus), along the sacral curve.
   RectumParams& re = p.rectum;
   re.length_mm = rng.uniform(100.0, 160.0);
   re.curvature_radius_mm = rng.uniform(70.0, 110.0);
-  re.posterior_point = {rng.normal(0.0, 3.0), ut.external_os.y() - rng.uniform(28.0, 42.0),
+  re.base_radius_mm = rng.uniform(13.0, 19.0);
+  double back = ut.external_os.y();
+  {
+    const SweptTube tube = make_uterus(ut);
+    for (Eigen::Index i = 0; i < tube.centreline().rows(); ++i)
+      if (tube.centreline()(i, 2) < ut.external_os.z() + 40.0)
+        back = std::min(back, tube.centreline()(i, 1) - tube.half_n(static_cast<int>(i)));
+  }
+  re.posterior_point = {rng.normal(0.0, 3.0), back - re.base_radius_mm - rng.uniform(5.0, 20.0),
                         ut.external_os.z() + rng.uniform(5.0, 25.0)};
   re.lower_fraction = rng.uniform(0.35, 0.55);
-  re.base_radius_mm = rng.uniform(13.0, 19.0);
   re.ampulla_gain = rng.uniform(0.0, 0.35);
   re.ampulla_position = rng.uniform(0.2, 0.4);
   re.ripple = rng.uniform(0.0, 0.08);
@@ -221,6 +242,7 @@ Json to_json(const AnatomyParams& p) {
   u["target_volume_ml"] = p.uterus.target_volume_ml;
   u["external_os_mm"] = vec_json(p.uterus.external_os);
   u["version_deg"] = p.uterus.version_deg;
+  u["sampled_version_deg"] = p.uterus.sampled_version_deg;
   u["flexion_deg"] = p.uterus.flexion_deg;
   u["lateral_tilt_deg"] = p.uterus.lateral_tilt_deg;
   u["cervix_length_mm"] = p.uterus.cervix_length_mm * p.uterus.scale;

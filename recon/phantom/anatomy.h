@@ -47,6 +47,7 @@ struct UterusParams {
   double target_volume_ml = 70;
   Eigen::Vector3d external_os{0, -40, 10};
   double version_deg = 40;       // cervix axis from superior towards anterior; < 0 retroverted
+  double sampled_version_deg = 40;  // as drawn, before a full bladder tipped the uterus back
   double flexion_deg = 20;       // body relative to cervix, > 0 towards anterior
   double lateral_tilt_deg = 0;   // about the AP axis
   double cervix_length_mm = 28, body_length_mm = 45;  // centreline, before volume scaling

@@ -1,0 +1,66 @@
+#include "recon/phantom/mri_grid.h"
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include <Eigen/Dense>
+
+#include "common/error.h"
+
+namespace pm::phantom {
+
+ImageGrid sagittal_mri_grid(const std::vector<const geo::Mesh*>& meshes, const SagittalMriOptions& o, Rng& rng) {
+  if (o.matrix_i < 1 || o.matrix_j < 1 || !(o.fov_mm > 0) || !(o.slice_spacing_mm > 0) || o.margin_slices < 0 ||
+      !(o.max_obliquity_deg >= 0 && o.max_obliquity_deg <= 45))
+    throw InputError("sagittal MRI grid: bad options");
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (const geo::Mesh* m : meshes)
+    for (Eigen::Index v = 0; v < m->V.rows(); ++v) {
+      lo = lo.cwiseMin(m->V.row(v).transpose());
+      hi = hi.cwiseMax(m->V.row(v).transpose());
+    }
+  if (!(lo.array() <= hi.array()).all()) throw InputError("sagittal MRI grid: no vertex to cover");
+  const Eigen::Vector3d centre = 0.5 * (lo + hi);
+
+  // Directions of i, j, k in world RAS+: posterior, inferior, left.
+  Eigen::Matrix3d R;
+  R.col(0) = -Eigen::Vector3d::UnitY();
+  R.col(1) = -Eigen::Vector3d::UnitZ();
+  R.col(2) = -Eigen::Vector3d::UnitX();
+  if (o.max_obliquity_deg > 0.0) {
+    Eigen::Vector3d axis(rng.normal(), rng.normal(), rng.normal());
+    if (axis.norm() < 1e-9) axis = Eigen::Vector3d::UnitZ();
+    const double angle = rng.uniform(0.0, o.max_obliquity_deg) * std::numbers::pi / 180.0;
+    R = Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix() * R;
+  }
+  const double dx = o.fov_mm / o.matrix_i;
+  const Eigen::Vector3d spacing(dx, dx, o.slice_spacing_mm);
+
+  // Extent of the meshes along each voxel axis, relative to the centre.
+  Eigen::Vector3d tlo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), thi = -tlo;
+  for (const geo::Mesh* m : meshes)
+    for (Eigen::Index v = 0; v < m->V.rows(); ++v) {
+      const Eigen::Vector3d t = R.transpose() * (m->V.row(v).transpose() - centre);
+      tlo = tlo.cwiseMin(t);
+      thi = thi.cwiseMax(t);
+    }
+  const Eigen::Vector3d mid = 0.5 * (tlo + thi);
+  const std::array<int, 2> matrix{o.matrix_i, o.matrix_j};
+  for (int a = 0; a < 2; ++a)
+    if (thi[a] - tlo[a] > (matrix[a] - 1) * dx)
+      throw InputError("sagittal MRI grid: the meshes (" + std::to_string(int(thi[a] - tlo[a])) +
+                       " mm) do not fit the in-plane field of view (" + std::to_string(int(matrix[a] * dx)) + " mm)");
+  const int slices = static_cast<int>(std::floor((thi[2] - tlo[2]) / o.slice_spacing_mm)) + 1 + 2 * o.margin_slices;
+
+  ImageGrid g;
+  g.dims = {o.matrix_i, o.matrix_j, slices};
+  const Eigen::Vector3d half((o.matrix_i - 1) / 2.0, (o.matrix_j - 1) / 2.0, (slices - 1) / 2.0);
+  const Eigen::Vector3d first = mid - spacing.cwiseProduct(half);
+  g.voxel_to_world.topLeftCorner<3, 3>() = R * spacing.asDiagonal();
+  g.voxel_to_world.block<3, 1>(0, 3) = centre + R * first;
+  g.voxel_to_world = g.voxel_to_world.cast<float>().cast<double>();
+  return g;
+}
+
+}  // namespace pm::phantom
