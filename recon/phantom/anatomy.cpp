@@ -112,17 +112,26 @@ SweptTube make_rectum(const RectumParams& p) {
   const auto clamp_r = [](double r) { return std::clamp(r, 12.5, 25.0); };
   const double cap0 = 0.8 * clamp_r(radius_at(0.0)), cap1 = 0.8 * clamp_r(radius_at(1.0));
   const double arc = p.length_mm - cap0 - cap1;
-  const double span = arc / p.curvature_radius_mm;
   const int K = static_cast<int>(std::ceil(arc)) + 1;
   geo::MatX3d C(K, 3);
   Eigen::VectorXd a(K), b(K);
   const double yc = p.posterior_point.y() + p.curvature_radius_mm, zc = p.posterior_point.z();
+  // The lateral wander lengthens the curve a little: shrink the angular span until the 3-D
+  // length matches (a few fixed-point steps).
+  double span = arc / p.curvature_radius_mm;
+  for (int pass = 0; pass < 4; ++pass) {
+    for (int i = 0; i < K; ++i) {
+      const double t = static_cast<double>(i) / (K - 1);
+      const double phi = span * (t - p.lower_fraction);
+      const double x = p.posterior_point.x() + p.lateral_wander_mm * std::sin(2.0 * std::numbers::pi * t + p.wander_phase);
+      C.row(i) << x, yc - p.curvature_radius_mm * std::cos(phi), zc + p.curvature_radius_mm * std::sin(phi);
+    }
+    double length = 0.0;
+    for (int i = 0; i + 1 < K; ++i) length += (C.row(i + 1) - C.row(i)).norm();
+    span *= arc / length;
+  }
   for (int i = 0; i < K; ++i) {
-    const double t = static_cast<double>(i) / (K - 1);
-    const double phi = span * (t - p.lower_fraction);
-    const double x = p.posterior_point.x() + p.lateral_wander_mm * std::sin(2.0 * std::numbers::pi * t + p.wander_phase);
-    C.row(i) << x, yc - p.curvature_radius_mm * std::cos(phi), zc + p.curvature_radius_mm * std::sin(phi);
-    const double r = radius_at(t);
+    const double r = radius_at(static_cast<double>(i) / (K - 1));
     a[i] = clamp_r((1.0 - p.ellipticity) * r);
     b[i] = clamp_r((1.0 + p.ellipticity) * r);
   }
@@ -170,7 +179,7 @@ AnatomyParams sample_anatomy(Rng& rng) {
   ut.scale = std::cbrt(ut.target_volume_ml * 1000.0 / make_uterus(ut).volume_estimate());
 
   // A full bladder tips the uterus back: rotate it posteriorly about the os (5 degree steps)
-  // until its axis stays clear of the undented bladder by 60% of its half-thickness.
+  // until its axis stays clear of the undented bladder by 40% of its half-thickness.
   BladderParams undented = bl;
   undented.dent_depth = 0.0;
   const StarShape plain_bladder = make_bladder(undented, Eigen::Vector3d::UnitZ());
@@ -178,10 +187,12 @@ AnatomyParams sample_anatomy(Rng& rng) {
   const auto uterus_clear = [&] {
     const SweptTube tube = make_uterus(ut);
     for (Eigen::Index i = 0; i < tube.centreline().rows(); ++i)
-      if (plain_bladder.value(tube.centreline().row(i).transpose()) < 0.6 * tube.half_n(static_cast<int>(i))) return false;
+      if (plain_bladder.value(tube.centreline().row(i).transpose()) < 0.4 * tube.half_n(static_cast<int>(i))) return false;
     return true;
   };
-  while (!uterus_clear() && ut.version_deg > -60.0) ut.version_deg -= 5.0;
+  // An anteverted uterus is tipped at most to upright; the organ separation does the rest.
+  const double most_tipped = retroverted ? ut.version_deg - 20.0 : std::min(ut.version_deg, 0.0);
+  while (!uterus_clear() && ut.version_deg - 5.0 >= most_tipped) ut.version_deg -= 5.0;
 
   // Rectum: behind the lower uterus (cervix and isthmus), along the sacral curve.
   RectumParams& re = p.rectum;

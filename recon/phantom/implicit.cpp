@@ -66,8 +66,13 @@ geo::Mesh mesh_implicit(const Implicit& shape, double h) {
         }
   });
   geo::Mesh mesh = geo::marching_cubes(field, 0.0f);
-  mesh.V = mesh.V.cast<float>().cast<double>();
+  round_to_float(mesh.V);
   return mesh;
+}
+
+void round_to_float(geo::MatX3d& V) {
+  for (Eigen::Index r = 0; r < V.rows(); ++r)
+    for (int c = 0; c < 3; ++c) V(r, c) = static_cast<double>(static_cast<float>(V(r, c)));
 }
 
 Box mesh_bounds(const geo::Mesh& mesh) {

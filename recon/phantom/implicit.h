@@ -33,6 +33,9 @@ public:
 // Throws InputError if h <= 0 or the grid would exceed 2^28 samples.
 geo::Mesh mesh_implicit(const Implicit& shape, double h);
 
+// Rounds every coordinate to the nearest float (what an STL file stores), in place.
+void round_to_float(geo::MatX3d& V);
+
 // Box of the vertices of a non-empty mesh.
 Box mesh_bounds(const geo::Mesh& mesh);
 

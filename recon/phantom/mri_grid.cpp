@@ -59,7 +59,8 @@ ImageGrid sagittal_mri_grid(const std::vector<const geo::Mesh*>& meshes, const S
   const Eigen::Vector3d first = mid - spacing.cwiseProduct(half);
   g.voxel_to_world.topLeftCorner<3, 3>() = R * spacing.asDiagonal();
   g.voxel_to_world.block<3, 1>(0, 3) = centre + R * first;
-  g.voxel_to_world = g.voxel_to_world.cast<float>().cast<double>();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) g.voxel_to_world(r, c) = static_cast<double>(static_cast<float>(g.voxel_to_world(r, c)));
   return g;
 }
 

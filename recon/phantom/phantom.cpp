@@ -18,7 +18,8 @@ Rng stream(std::uint64_t seed, int index, std::uint64_t k) { return Rng(seed).sp
 
 void translate(Implicit& shape, geo::Mesh& mesh, const Eigen::Vector3d& t) {
   shape.translate(t);
-  mesh.V = (mesh.V.rowwise() + t.transpose()).cast<float>().cast<double>();
+  mesh.V.rowwise() += t.transpose();
+  round_to_float(mesh.V);
 }
 
 double clearance(const Implicit& a, const geo::Mesh& ma, const Implicit& b, const geo::Mesh& mb, double reach) {

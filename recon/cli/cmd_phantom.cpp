@@ -1,0 +1,71 @@
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+
+#include "common/parallel.h"
+#include "recon/cli/args.h"
+#include "recon/phantom/cohort.h"
+
+namespace pm::cli {
+
+namespace {
+
+phantom::NoiseLevel parse_noise(const std::string& text) {
+  if (text == "none") return phantom::NoiseLevel::none;
+  if (text == "mild") return phantom::NoiseLevel::mild;
+  if (text == "strong") return phantom::NoiseLevel::strong;
+  throw UsageError("--noise: expected none, mild or strong, got '" + text + "'");
+}
+
+}  // namespace
+
+int run_phantom(int argc, char** argv) {
+  return run_guarded("phantom", [&] {
+    ArgParser args("phantom",
+                   "Generates a synthetic female pelvic cohort: per subject a sagittal MRI label map (.nii.gz),\n"
+                   "the true bladder, uterus and rectum surfaces (STL, world mm) and the parameters (JSON), plus\n"
+                   "a manifest (cohort.json, cohort.csv) with a 75/5/20 train/val/test split. See docs/phantom.md.");
+    int subjects = 100;
+    std::uint64_t seed = 0;
+    std::string noise = "none", out;
+    double obliquity = 0.0;
+    int threads = 0, supersample = 4;
+    bool force = false, json = false;
+    args.option("subjects", 'n', "N", "number of subjects", &subjects);
+    args.option("seed", 0, "S", "random seed: the same seed gives the same bytes", &seed);
+    args.option("noise", 0, "LEVEL", "segmentation-like imperfections: none, mild or strong", &noise);
+    args.option("obliquity", 0, "DEG", "largest random tilt of the acquisition (0: axis-aligned)", &obliquity);
+    args.option("supersample", 0, "S", "partial-volume samples per voxel axis (1..16)", &supersample);
+    args.option("threads", 0, "N", "worker threads (0: all cores)", &threads);
+    args.option("output", 'o', "DIR", "output directory", &out);
+    args.flag("force", "overwrite existing outputs", &force);
+    args.flag("json", "print the manifest as JSON on stdout", &json);
+    if (!args.parse(argc, argv, 2)) return 0;
+    if (out.empty()) throw UsageError("missing -o DIR (see pelvimesh phantom --help)");
+    if (subjects < 1) throw UsageError("--subjects: must be >= 1");
+    if (supersample < 1 || supersample > 16) throw UsageError("--supersample: must be in [1, 16]");
+    if (!(obliquity >= 0.0 && obliquity <= 15.0)) throw UsageError("--obliquity: must be in [0, 15] degrees");
+
+    phantom::CohortOptions options;
+    options.subjects = subjects;
+    options.seed = seed;
+    options.phantom.noise = parse_noise(noise);
+    options.phantom.mri.max_obliquity_deg = obliquity;
+    options.phantom.supersample = supersample;
+    options.overwrite = force ? Overwrite::allow : Overwrite::refuse;
+    const bool terminal = isatty(2);
+    if (terminal)
+      options.progress = [](int done, int total) {
+        std::fprintf(stderr, "\rphantom: %d/%d subjects", done, total);
+        if (done == total) std::fprintf(stderr, "\n");
+        std::fflush(stderr);
+      };
+    ThreadLimit limit(threads);
+    const Json manifest = phantom::write_cohort(out, options);
+    if (json) std::cout << manifest.dump(2) << "\n";
+    return 0;
+  });
+}
+
+}  // namespace pm::cli

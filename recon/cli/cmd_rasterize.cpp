@@ -1,0 +1,117 @@
+#include <iostream>
+#include <sstream>
+
+#include "common/json.h"
+#include "common/parallel.h"
+#include "geometry/io/mesh_io.h"
+#include "geometry/io/nifti.h"
+#include "geometry/mesh_measures.h"
+#include "recon/cli/args.h"
+#include "recon/phantom/rasterize.h"
+
+namespace pm::cli {
+
+namespace {
+
+std::vector<int> parse_labels(const std::string& text, std::size_t count) {
+  std::vector<int> labels;
+  if (text.empty()) {
+    for (std::size_t m = 0; m < count; ++m) labels.push_back(static_cast<int>(m) + 1);
+    return labels;
+  }
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    std::size_t used = 0;
+    int v = 0;
+    try {
+      v = std::stoi(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != item.size() || item.empty() || v < 1 || v > 32767)
+      throw UsageError("--labels: expected comma-separated integers in [1, 32767], got '" + text + "'");
+    labels.push_back(v);
+  }
+  if (labels.size() != count) throw UsageError("--labels: one label per mesh expected");
+  return labels;
+}
+
+}  // namespace
+
+int run_rasterize(int argc, char** argv) {
+  return run_guarded("rasterize", [&] {
+    ArgParser args("rasterize",
+                   "Rasterises closed meshes (world mm) into a label map with partial volume: a voxel gets a\n"
+                   "mesh's label when the mesh fills >= 50% of it. The grid is that of a reference image\n"
+                   "(--like) or a sagittal pelvic MRI around the meshes (--sagittal-mri: 0.70 x 0.70 mm,\n"
+                   "344 x 262, 5 mm slices left-right). Earlier meshes win where two claim a voxel.");
+    std::vector<std::string> meshes;
+    std::string like, out, labels_text;
+    bool sagittal = false, force = false, json = false;
+    double obliquity = 0.0;
+    int supersample = 4, threads = 0;
+    std::uint64_t seed = 0;
+    args.positional("MESH", "closed triangle meshes (.stl .obj .ply .off .vtk)", &meshes, 1, -1);
+    args.option("like", 0, "REF", "use the grid (dims and affine) of this NIfTI image", &like);
+    args.flag("sagittal-mri", "use a sagittal T2 pelvic MRI grid placed around the meshes", &sagittal);
+    args.option("labels", 0, "L1,L2,...", "label of each mesh (default 1, 2, ...)", &labels_text);
+    args.option("supersample", 0, "S", "partial-volume samples per voxel axis (1..16)", &supersample);
+    args.option("obliquity", 0, "DEG", "with --sagittal-mri: largest random tilt of the grid", &obliquity);
+    args.option("seed", 0, "S", "random seed of the tilt", &seed);
+    args.option("threads", 0, "N", "worker threads (0: all cores)", &threads);
+    args.option("output", 'o', "MASK", "output label map (.nii or .nii.gz)", &out);
+    args.flag("force", "overwrite an existing output", &force);
+    args.flag("json", "print per-mesh volumes as JSON on stdout", &json);
+    if (!args.parse(argc, argv, 2)) return 0;
+    if (out.empty()) throw UsageError("missing -o MASK (see pelvimesh rasterize --help)");
+    if (sagittal == !like.empty()) throw UsageError("give exactly one of --like REF and --sagittal-mri");
+    if (supersample < 1 || supersample > 16) throw UsageError("--supersample: must be in [1, 16]");
+    if (!(obliquity >= 0.0 && obliquity <= 15.0)) throw UsageError("--obliquity: must be in [0, 15] degrees");
+    if (!sagittal && obliquity > 0.0) throw UsageError("--obliquity needs --sagittal-mri");
+    const std::vector<int> labels = parse_labels(labels_text, meshes.size());
+    ThreadLimit limit(threads);
+
+    std::vector<geo::Mesh> loaded;
+    for (const auto& path : meshes) loaded.push_back(geo::read_mesh(path));
+    std::vector<const geo::Mesh*> pointers;
+    for (const auto& m : loaded) pointers.push_back(&m);
+    phantom::ImageGrid grid;
+    if (sagittal) {
+      phantom::SagittalMriOptions mri;
+      mri.max_obliquity_deg = obliquity;
+      Rng rng(seed);
+      grid = phantom::sagittal_mri_grid(pointers, mri, rng);
+    } else {
+      const geo::NiftiInfo info = geo::read_nifti_info(like);
+      grid.dims = {static_cast<int>(info.dim[0]), static_cast<int>(info.dim[1]), static_cast<int>(info.dim[2])};
+      grid.voxel_to_world = info.voxel_to_world;
+    }
+    const geo::LabelMap map = phantom::rasterize(pointers, labels, grid, {supersample});
+    geo::NiftiWriteOptions nifti;
+    nifti.overwrite = force ? Overwrite::allow : Overwrite::refuse;
+    geo::write_label_map(out, map, nifti);
+    if (json) {
+      Json j = Json::object();
+      j["output"] = out;
+      j["dims"] = Json::array({map.dims[0], map.dims[1], map.dims[2]});
+      j["orientation"] = geo::orientation_code(map.voxel_to_world);
+      Json list = Json::array();
+      for (std::size_t m = 0; m < loaded.size(); ++m) {
+        long long count = 0;
+        for (std::int32_t v : map.data) count += v == labels[m];
+        Json e = Json::object();
+        e["mesh"] = meshes[m];
+        e["label"] = labels[m];
+        e["mesh_volume_ml"] = geo::signed_volume(loaded[m]) / 1000.0;
+        e["mask_volume_ml"] = count * map.voxel_volume() / 1000.0;
+        list.push_back(e);
+      }
+      j["meshes"] = list;
+      std::cout << j.dump(2) << "\n";
+    }
+    return 0;
+  });
+}
+
+}  // namespace pm::cli

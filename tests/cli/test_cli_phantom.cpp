@@ -1,0 +1,91 @@
+// `pelvimesh phantom` and `pelvimesh rasterize` as a user runs them.
+#include <doctest/doctest.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <filesystem>
+
+#include "common/file_io.h"
+#include "geometry/io/nifti.h"
+#include "tests/support/run.h"
+
+namespace fs = std::filesystem;
+using pm::test::run_cli;
+
+namespace {
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("pelvimesh_test_cli_phantom_" + std::to_string(::getpid())) / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir.parent_path());
+  return dir;
+}
+
+long long count_label(const pm::geo::LabelMap& L, int label) {
+  return std::count(L.data.begin(), L.data.end(), label);
+}
+
+}  // namespace
+
+TEST_CASE("pelvimesh phantom: writes a cohort, refuses to overwrite without --force, rejects bad options") {
+  const fs::path dir = temp_dir("cohort");
+  const auto r = run_cli("phantom --subjects 2 --seed 5 --noise mild -o " + dir.string() + " --json");
+  CHECK(r.exit_code == 0);
+  CHECK(r.err.empty());  // not a terminal: no progress
+  CHECK(r.out.find("\"split_sizes\"") != std::string::npos);
+  CHECK(fs::exists(dir / "P001/labels.nii.gz"));
+  CHECK(fs::exists(dir / "P001/labels_clean.nii.gz"));
+  CHECK(fs::exists(dir / "cohort.csv"));
+  const auto again = run_cli("phantom --subjects 2 --seed 5 -o " + dir.string());
+  CHECK(again.exit_code == 1);
+  CHECK(again.err.find("exists") != std::string::npos);
+  CHECK(std::count(again.err.begin(), again.err.end(), '\n') == 1);
+  CHECK(run_cli("phantom --subjects 2 --seed 5 --noise mild --force -o " + dir.string()).exit_code == 0);
+  const auto bad = run_cli("phantom --noise loud -o " + dir.string());
+  CHECK(bad.exit_code == 2);
+  CHECK(std::count(bad.err.begin(), bad.err.end(), '\n') == 1);
+  CHECK(run_cli("phantom --subjects 2").exit_code == 2);
+  CHECK(run_cli("phantom --subjects 0 -o " + dir.string()).exit_code == 2);
+
+  // rasterize --like: the true surfaces give back the noise-free label map exactly.
+  const fs::path sub = dir / "P000";
+  const fs::path mask = dir / "re.nii.gz";
+  const auto ras = run_cli("rasterize " + (sub / "bladder.stl").string() + " " + (sub / "uterus.stl").string() + " " +
+                           (sub / "rectum.stl").string() + " --like " + (sub / "labels.nii.gz").string() + " -o " +
+                           mask.string());
+  CHECK(ras.exit_code == 0);
+  const pm::geo::LabelMap a = pm::geo::read_label_map(mask.string());
+  const pm::geo::LabelMap b = pm::geo::read_label_map((sub / "labels_clean.nii.gz").string());
+  CHECK(a.dims == b.dims);
+  CHECK(a.voxel_to_world == b.voxel_to_world);
+  CHECK(a.data == b.data);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("pelvimesh rasterize --sagittal-mri: the real bladder keeps its 73 mL within partial-volume error") {
+  const fs::path dir = temp_dir("rasterize");
+  fs::create_directories(dir);
+  const std::string stl = pm::test::shared_data("real/meshes/hra_male_bladder.stl");
+  const fs::path mask = dir / "bladder.nii.gz";
+  const auto r = run_cli("rasterize " + stl + " --sagittal-mri --labels 14 --json -o " + mask.string());
+  REQUIRE(r.exit_code == 0);
+  CHECK(r.out.find("\"orientation\": \"PIL\"") != std::string::npos);
+  const pm::geo::LabelMap L = pm::geo::read_label_map(mask.string());
+  CHECK(L.dims[0] == 344);
+  CHECK(L.dims[1] == 262);
+  const double ml = count_label(L, 14) * L.voxel_volume() / 1000.0;
+  CHECK(ml == doctest::Approx(73.0).epsilon(0.04));
+  // Oblique grid, same volume within the same error; the output exists now: refused, then forced.
+  CHECK(run_cli("rasterize " + stl + " --sagittal-mri --obliquity 5 --seed 1 -o " + mask.string()).exit_code == 1);
+  CHECK(run_cli("rasterize " + stl + " --sagittal-mri --obliquity 5 --seed 1 --force -o " + mask.string()).exit_code == 0);
+  const pm::geo::LabelMap O = pm::geo::read_label_map(mask.string());
+  CHECK(count_label(O, 1) * O.voxel_volume() / 1000.0 == doctest::Approx(73.0).epsilon(0.04));
+  CHECK(O.voxel_to_world != L.voxel_to_world);
+  // Usage errors: no grid, two grids, bad labels; a missing mesh is a failed run.
+  CHECK(run_cli("rasterize " + stl + " -o " + mask.string()).exit_code == 2);
+  CHECK(run_cli("rasterize " + stl + " --sagittal-mri --like " + mask.string() + " -o x.nii.gz").exit_code == 2);
+  CHECK(run_cli("rasterize " + stl + " --sagittal-mri --labels 1,2 -o x.nii.gz").exit_code == 2);
+  CHECK(run_cli("rasterize /no/such.stl --sagittal-mri -o " + (dir / "y.nii.gz").string()).exit_code == 1);
+  fs::remove_all(dir);
+}
