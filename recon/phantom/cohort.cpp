@@ -68,8 +68,11 @@ std::vector<Split> assign_splits(int n, std::uint64_t seed) {
 
 std::string subject_id(int index, int n) {
   const int width = std::max(3, static_cast<int>(std::to_string(std::max(n - 1, 0)).size()));
-  std::string digits = std::to_string(index);
-  return "P" + std::string(std::max(0, width - static_cast<int>(digits.size())), '0') + digits;
+  const std::string digits = std::to_string(index);
+  std::string id(1, 'P');
+  id.append(static_cast<std::size_t>(std::max(0, width - static_cast<int>(digits.size()))), '0');
+  id.append(digits);
+  return id;
 }
 
 namespace {

@@ -8,6 +8,8 @@
 #include <Eigen/Dense>
 
 #include "common/error.h"
+#include "geometry/mesh_measures.h"
+#include "geometry/self_intersection.h"
 #include "recon/phantom/rasterize.h"
 
 namespace pm::phantom {
@@ -42,16 +44,42 @@ Eigen::Vector3d separate(Implicit& mover, geo::Mesh& mesh, const std::vector<std
 
 Eigen::Vector3d centroid(const geo::Mesh& m) { return m.V.colwise().mean().transpose(); }
 
-}  // namespace
-
-double enclosed_volume(const geo::Mesh& m) {
-  double v = 0.0;
-  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
-    const Eigen::Vector3d a = m.V.row(m.F(f, 0)), b = m.V.row(m.F(f, 1)), c = m.V.row(m.F(f, 2));
-    v += a.dot(b.cross(c));
-  }
-  return v / 6.0;
+// Faces of `m` with a vertex inside box b.
+std::vector<int> faces_in(const geo::Mesh& m, const Box& b) {
+  std::vector<int> out;
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d p = m.V.row(m.F(f, k)).transpose();
+      if ((p.array() >= b.lo.array()).all() && (p.array() <= b.hi.array()).all()) {
+        out.push_back(static_cast<int>(f));
+        break;
+      }
+    }
+  return out;
 }
+
+// Does a triangle of `a` touch a triangle of `b`? Exact (geo::self_intersections on the faces of
+// each near the other's bounding box, keeping only pairs across the two meshes).
+bool surfaces_touch(const geo::Mesh& a, const geo::Mesh& b) {
+  Box ba = mesh_bounds(a), bb = mesh_bounds(b);
+  ba.lo.array() -= 1.0, ba.hi.array() += 1.0, bb.lo.array() -= 1.0, bb.hi.array() += 1.0;
+  if (!ba.overlaps(bb)) return false;
+  const std::vector<int> fa = faces_in(a, bb), fb = faces_in(b, ba);
+  if (fa.empty() || fb.empty()) return false;
+  geo::Mesh m;
+  m.V.resize(a.V.rows() + b.V.rows(), 3);
+  m.V << a.V, b.V;
+  m.F.resize(static_cast<Eigen::Index>(fa.size() + fb.size()), 3);
+  for (std::size_t i = 0; i < fa.size(); ++i) m.F.row(static_cast<Eigen::Index>(i)) = a.F.row(fa[i]);
+  for (std::size_t i = 0; i < fb.size(); ++i)
+    m.F.row(static_cast<Eigen::Index>(fa.size() + i)) = b.F.row(fb[i]).array() + static_cast<int>(a.V.rows());
+  const int split = static_cast<int>(fa.size());
+  for (const auto& pair : geo::self_intersections(m))
+    if ((pair[0] < split) != (pair[1] < split)) return true;
+  return false;
+}
+
+}  // namespace
 
 bool is_closed_genus0_outward(const geo::Mesh& m) {
   const Eigen::Index nf = m.F.rows(), nv = m.V.rows();
@@ -88,7 +116,7 @@ bool is_closed_genus0_outward(const geo::Mesh& m) {
   for (Eigen::Index v = 0; v < nv; ++v)
     if (used[v]) ++vertices, roots += find(static_cast<int>(v)) == v;
   const long long chi = vertices - static_cast<long long>(e.size() / 2) + nf;
-  return roots == 1 && chi == 2 && enclosed_volume(m) > 0.0;
+  return roots == 1 && chi == 2 && geo::signed_volume(m) > 0.0;
 }
 
 Subject generate_subject(std::uint64_t seed, int index, const PhantomOptions& options) {
@@ -123,7 +151,11 @@ Subject generate_subject(std::uint64_t seed, int index, const PhantomOptions& op
   s.clearance_mm = {clearance(*bladder, bladder_mesh, *uterus, uterus_mesh, reach),
                     clearance(*bladder, bladder_mesh, *rectum, rectum_mesh, reach),
                     clearance(*uterus, uterus_mesh, *rectum, rectum_mesh, reach)};
-  for (int o = 0; o < 3; ++o) s.volume_ml[o] = enclosed_volume(s.surfaces[o]) / 1000.0;
+  // The clearance test above is on vertices; confirm on the triangles themselves.
+  for (int a = 0; a < 3; ++a)
+    for (int b = a + 1; b < 3; ++b)
+      if (surfaces_touch(s.surfaces[a], s.surfaces[b])) throw InternalError("phantom: organ surfaces intersect");
+  for (int o = 0; o < 3; ++o) s.volume_ml[o] = geo::signed_volume(s.surfaces[o]) / 1000.0;
 
   Rng grid_rng = stream(seed, index, 1000);
   const std::vector<const geo::Mesh*> meshes{&bladder_mesh, &uterus_mesh, &rectum_mesh};

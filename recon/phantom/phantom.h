@@ -8,7 +8,8 @@
 //   3. organs moved apart until disjoint: the uterus away from the bladder along the line of
 //      their centroids in the sagittal plane, then the rectum posteriorly away from both, in
 //      1 mm steps, until every vertex of one organ lies at least clearance_mm outside the
-//      other's implicit (contact allowed, overlap never);
+//      other's implicit (contact allowed, overlap never); then confirmed exactly: no triangle of
+//      one organ touches a triangle of another (InternalError otherwise);
 //   4. the label map on a sagittal MRI grid around the organs (mri_grid.h), rasterised with
 //      partial volume from the true surfaces (rasterize.h): labels in organ order, so where
 //      two organs claim a voxel the bladder wins over the uterus over the rectum;
@@ -58,11 +59,10 @@ struct Subject {
 Subject generate_subject(std::uint64_t seed, int index, const PhantomOptions& options = {});
 
 // Closed, every edge in exactly two faces, consistently oriented, one component, Euler
-// characteristic 2 (genus 0), positive signed volume. Used on every generated surface.
+// characteristic 2 (genus 0), positive signed volume. Used on every generated surface: the same
+// facts geo::check_mesh reports, at a tenth of its cost (no self-intersection search; the
+// tests run check_mesh on the generated surfaces).
 bool is_closed_genus0_outward(const geo::Mesh& mesh);
-
-// Signed volume enclosed by a closed mesh (mm^3).
-double enclosed_volume(const geo::Mesh& mesh);
 
 // Parameters, realised volumes, clearances and shifts of a subject.
 Json subject_json(const Subject& subject);
