@@ -6,6 +6,7 @@
 #include "common/parallel.h"
 #include "recon/cli/args.h"
 #include "recon/phantom/cohort.h"
+#include "recon/phantom/rasterize.h"
 
 namespace pm::cli {
 
@@ -28,13 +29,14 @@ int run_phantom(int argc, char** argv) {
                    "a manifest (cohort.json, cohort.csv) with a 75/5/20 train/val/test split. See docs/phantom.md.");
     int subjects = 100;
     std::uint64_t seed = 0;
-    std::string noise = "none", out;
+    std::string noise = "none", out, labels = "1,2,3";
     double obliquity = 0.0;
     int threads = 0, supersample = 4;
     bool force = false, json = false;
     args.option("subjects", 'n', "N", "number of subjects", &subjects);
     args.option("seed", 0, "S", "random seed: the same seed gives the same bytes", &seed);
     args.option("noise", 0, "LEVEL", "segmentation-like imperfections: none, mild or strong", &noise);
+    args.option("labels", 0, "B,U,R", "labels of the bladder, uterus and rectum", &labels);
     args.option("obliquity", 0, "DEG", "largest random tilt of the acquisition (0: axis-aligned)", &obliquity);
     args.option("supersample", 0, "S", "partial-volume samples per voxel axis (1..16)", &supersample);
     args.option("threads", 0, "N", "worker threads (0: all cores)", &threads);
@@ -47,7 +49,17 @@ int run_phantom(int argc, char** argv) {
     if (supersample < 1 || supersample > 16) throw UsageError("--supersample: must be in [1, 16]");
     if (!(obliquity >= 0.0 && obliquity <= 15.0)) throw UsageError("--obliquity: must be in [0, 15] degrees");
 
+    std::vector<int> ids;
+    try {
+      ids = phantom::parse_label_list(labels, "--labels");
+    } catch (const InputError& e) {
+      throw UsageError(e.what());
+    }
+    if (ids.size() != 3) throw UsageError("--labels: three labels expected (bladder, uterus, rectum)");
+    if (ids[0] == ids[1] || ids[0] == ids[2] || ids[1] == ids[2]) throw UsageError("--labels: labels must differ");
+
     phantom::CohortOptions options;
+    options.phantom.labels = {ids[0], ids[1], ids[2]};
     options.subjects = subjects;
     options.seed = seed;
     options.phantom.noise = parse_noise(noise);

@@ -1,5 +1,4 @@
 #include <iostream>
-#include <sstream>
 
 #include "common/json.h"
 #include "common/parallel.h"
@@ -19,19 +18,10 @@ std::vector<int> parse_labels(const std::string& text, std::size_t count) {
     for (std::size_t m = 0; m < count; ++m) labels.push_back(static_cast<int>(m) + 1);
     return labels;
   }
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    std::size_t used = 0;
-    int v = 0;
-    try {
-      v = std::stoi(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != item.size() || item.empty() || v < 1 || v > 32767)
-      throw UsageError("--labels: expected comma-separated integers in [1, 32767], got '" + text + "'");
-    labels.push_back(v);
+  try {
+    labels = phantom::parse_label_list(text, "--labels");
+  } catch (const InputError& e) {
+    throw UsageError(e.what());
   }
   if (labels.size() != count) throw UsageError("--labels: one label per mesh expected");
   return labels;

@@ -14,8 +14,8 @@ geo::Mesh mesh_implicit(const Implicit& shape, double h) {
   if (!(h > 0.0)) throw InputError("mesh_implicit: grid spacing must be > 0");
   const Box b = shape.bounds();
   // Grid nodes on multiples of h, so that a translated shape samples a translated grid.
-  const Eigen::Vector3d lo = ((b.lo.array() / h).floor() - 2.0) * h;
-  const Eigen::Vector3d hi = ((b.hi.array() / h).ceil() + 2.0) * h;
+  const Eigen::Vector3d lo = ((b.min.array() / h).floor() - 2.0) * h;
+  const Eigen::Vector3d hi = ((b.max.array() / h).ceil() + 2.0) * h;
   std::array<int, 3> dims{};
   double samples = 1.0;
   for (int a = 0; a < 3; ++a) {
@@ -75,19 +75,14 @@ void round_to_float(geo::MatX3d& V) {
     for (int c = 0; c < 3; ++c) V(r, c) = static_cast<double>(static_cast<float>(V(r, c)));
 }
 
-Box mesh_bounds(const geo::Mesh& mesh) {
-  PELVIMESH_ASSERT(mesh.V.rows() > 0);
-  return {mesh.V.colwise().minCoeff().transpose(), mesh.V.colwise().maxCoeff().transpose()};
-}
-
 double min_value_at_vertices(const Implicit& shape, const geo::Mesh& mesh, double reach) {
   Box b = shape.bounds();
-  b.lo.array() -= reach;
-  b.hi.array() += reach;
+  b.min.array() -= reach;
+  b.max.array() += reach;
   double lowest = std::numeric_limits<double>::infinity();
   for (Eigen::Index v = 0; v < mesh.V.rows(); ++v) {
     const Eigen::Vector3d p = mesh.V.row(v).transpose();
-    if ((p.array() < b.lo.array()).any() || (p.array() > b.hi.array()).any()) continue;
+    if ((p.array() < b.min.array()).any() || (p.array() > b.max.array()).any()) continue;
     lowest = std::min(lowest, shape.value(p));
   }
   return lowest;

@@ -11,14 +11,11 @@
 #include <Eigen/Core>
 
 #include "geometry/mesh.h"
+#include "geometry/mesh_measures.h"
 
 namespace pm::phantom {
 
-struct Box {
-  Eigen::Vector3d lo{0, 0, 0};
-  Eigen::Vector3d hi{0, 0, 0};
-  bool overlaps(const Box& o) const { return (lo.array() <= o.hi.array()).all() && (o.lo.array() <= hi.array()).all(); }
-};
+using Box = geo::BoundingBox;
 
 class Implicit {
 public:
@@ -35,9 +32,6 @@ geo::Mesh mesh_implicit(const Implicit& shape, double h);
 
 // Rounds every coordinate to the nearest float (what an STL file stores), in place.
 void round_to_float(geo::MatX3d& V);
-
-// Box of the vertices of a non-empty mesh.
-Box mesh_bounds(const geo::Mesh& mesh);
 
 // Smallest value of `shape` over the vertices of `mesh` that lie inside shape.bounds() grown by
 // `reach` mm; +infinity when none does. Negative: a vertex of `mesh` is inside `shape`.

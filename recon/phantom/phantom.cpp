@@ -50,7 +50,7 @@ std::vector<int> faces_in(const geo::Mesh& m, const Box& b) {
   for (Eigen::Index f = 0; f < m.F.rows(); ++f)
     for (int k = 0; k < 3; ++k) {
       const Eigen::Vector3d p = m.V.row(m.F(f, k)).transpose();
-      if ((p.array() >= b.lo.array()).all() && (p.array() <= b.hi.array()).all()) {
+      if ((p.array() >= b.min.array()).all() && (p.array() <= b.max.array()).all()) {
         out.push_back(static_cast<int>(f));
         break;
       }
@@ -61,9 +61,9 @@ std::vector<int> faces_in(const geo::Mesh& m, const Box& b) {
 // Does a triangle of `a` touch a triangle of `b`? Exact (geo::self_intersections on the faces of
 // each near the other's bounding box, keeping only pairs across the two meshes).
 bool surfaces_touch(const geo::Mesh& a, const geo::Mesh& b) {
-  Box ba = mesh_bounds(a), bb = mesh_bounds(b);
-  ba.lo.array() -= 1.0, ba.hi.array() += 1.0, bb.lo.array() -= 1.0, bb.hi.array() += 1.0;
-  if (!ba.overlaps(bb)) return false;
+  Box ba = geo::bounding_box(a), bb = geo::bounding_box(b);
+  ba.min.array() -= 1.0, ba.max.array() += 1.0, bb.min.array() -= 1.0, bb.max.array() += 1.0;
+  if ((ba.min.array() > bb.max.array()).any() || (bb.min.array() > ba.max.array()).any()) return false;
   const std::vector<int> fa = faces_in(a, bb), fb = faces_in(b, ba);
   if (fa.empty() || fb.empty()) return false;
   geo::Mesh m;
@@ -122,8 +122,9 @@ bool is_closed_genus0_outward(const geo::Mesh& m) {
 Subject generate_subject(std::uint64_t seed, int index, const PhantomOptions& options) {
   if (!(options.mesh_spacing_mm > 0) || !(options.clearance_mm >= 0) || options.max_attempts < 1)
     throw InputError("phantom: mesh spacing must be > 0, clearance >= 0, attempts >= 1");
-  for (int l : options.labels)
-    if (l <= 0) throw InputError("phantom: labels must be > 0");
+  const auto& L = options.labels;
+  if (L[0] <= 0 || L[1] <= 0 || L[2] <= 0 || L[0] == L[1] || L[0] == L[2] || L[1] == L[2])
+    throw InputError("phantom: labels must be > 0 and distinct");
   Subject s;
   s.index = index;
   std::array<std::unique_ptr<Implicit>, 3> organs;

@@ -11,6 +11,21 @@
 
 namespace pm::phantom {
 
+std::vector<int> parse_label_list(const std::string& text, const std::string& what) {
+  std::vector<int> labels;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', start), text.size());
+    const std::string item = text.substr(start, comma - start);
+    const bool digits = !item.empty() && item.size() <= 5 && item.find_first_not_of("0123456789") == std::string::npos;
+    const int v = digits ? std::stoi(item) : 0;
+    if (v < 1 || v > 32767) throw InputError(what + ": expected comma-separated labels in [1, 32767], got '" + text + "'");
+    labels.push_back(v);
+    start = comma + 1;
+  }
+  return labels;
+}
+
 geo::LabelMap rasterize(const std::vector<const geo::Mesh*>& meshes, const std::vector<int>& labels,
                         const ImageGrid& grid, const RasterizeOptions& options) {
   if (meshes.size() != labels.size()) throw InputError("rasterize: one label per mesh expected");

@@ -7,6 +7,7 @@
 // Throws InputError on a size mismatch, a label <= 0, dims < 1 or an empty mesh.
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "geometry/image.h"
@@ -18,6 +19,9 @@ namespace pm::phantom {
 struct RasterizeOptions {
   int supersample = 4;  // s in [1, 16]
 };
+
+// "1,2,3" -> {1, 2, 3}; each label in [1, 32767]. Throws InputError naming `what` otherwise.
+std::vector<int> parse_label_list(const std::string& text, const std::string& what);
 
 geo::LabelMap rasterize(const std::vector<const geo::Mesh*>& meshes, const std::vector<int>& labels,
                         const ImageGrid& grid, const RasterizeOptions& options = {});

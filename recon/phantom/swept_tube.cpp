@@ -92,8 +92,8 @@ Box SweptTube::bounds() const {
   const double r = std::max({a_.maxCoeff(), b_.maxCoeff(), cap0_, cap1_});
   Box box{C_.colwise().minCoeff().transpose().array() - r, C_.colwise().maxCoeff().transpose().array() + r};
   for (const auto& bulge : bulges_) {
-    box.lo = box.lo.cwiseMin(bulge.centre - Eigen::Vector3d::Constant(bulge.radius + bulge.blend));
-    box.hi = box.hi.cwiseMax(bulge.centre + Eigen::Vector3d::Constant(bulge.radius + bulge.blend));
+    box.min = box.min.cwiseMin(bulge.centre - Eigen::Vector3d::Constant(bulge.radius + bulge.blend));
+    box.max = box.max.cwiseMax(bulge.centre + Eigen::Vector3d::Constant(bulge.radius + bulge.blend));
   }
   return box;
 }

@@ -47,6 +47,16 @@ TEST_CASE("pelvimesh phantom: writes a cohort, refuses to overwrite without --fo
   CHECK(std::count(bad.err.begin(), bad.err.end(), '\n') == 1);
   CHECK(run_cli("phantom --subjects 2").exit_code == 2);
   CHECK(run_cli("phantom --subjects 0 -o " + dir.string()).exit_code == 2);
+  CHECK(run_cli("phantom --labels 1,2 -o " + dir.string()).exit_code == 2);
+  CHECK(run_cli("phantom --labels 1,1,3 -o " + dir.string()).exit_code == 2);
+  CHECK(run_cli("phantom --labels 1,x,3 -o " + dir.string()).exit_code == 2);
+  const fs::path relabelled = dir / "relabelled";
+  REQUIRE(run_cli("phantom --subjects 1 --labels 14,15,300 -o " + relabelled.string()).exit_code == 0);
+  const pm::geo::LabelMap R = pm::geo::read_label_map((relabelled / "P000/labels.nii.gz").string());
+  CHECK(count_label(R, 14) > 0);
+  CHECK(count_label(R, 15) > 0);
+  CHECK(count_label(R, 300) > 0);
+  CHECK(count_label(R, 1) == 0);
 
   // rasterize --like: the true surfaces give back the noise-free label map exactly.
   const fs::path sub = dir / "P000";
