@@ -31,7 +31,7 @@ int run_phantom(int argc, char** argv) {
     std::uint64_t seed = 0;
     std::string noise = "none", out, labels = "1,2,3";
     double obliquity = 0.0;
-    int threads = 0, supersample = 4;
+    int threads = 0, supersample = 5;
     bool force = false, json = false;
     args.option("subjects", 'n', "N", "number of subjects", &subjects);
     args.option("seed", 0, "S", "random seed: the same seed gives the same bytes", &seed);

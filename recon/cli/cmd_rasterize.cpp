@@ -40,7 +40,7 @@ int run_rasterize(int argc, char** argv) {
     std::string like, out, labels_text;
     bool sagittal = false, force = false, json = false;
     double obliquity = 0.0;
-    int supersample = 4, threads = 0;
+    int supersample = 5, threads = 0;
     std::uint64_t seed = 0;
     args.positional("MESH", "closed triangle meshes (.stl .obj .ply .off .vtk)", &meshes, 1, -1);
     args.option("like", 0, "REF", "use the grid (dims and affine) of this NIfTI image", &like);

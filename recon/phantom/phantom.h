@@ -36,7 +36,7 @@ struct PhantomOptions {
   double mesh_spacing_mm = 1.0;
   double clearance_mm = 0.5;
   SagittalMriOptions mri;
-  int supersample = 4;                  // partial-volume samples per voxel axis
+  int supersample = 5;                  // partial-volume samples per voxel axis; odd: no 50 % ties
   std::array<int, 3> labels{1, 2, 3};   // bladder, uterus, rectum
   NoiseLevel noise = NoiseLevel::none;
   int max_attempts = 8;

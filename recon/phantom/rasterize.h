@@ -17,7 +17,7 @@
 namespace pm::phantom {
 
 struct RasterizeOptions {
-  int supersample = 4;  // s in [1, 16]
+  int supersample = 5;  // s in [1, 16]; odd, so that no voxel is a 50 % tie
 };
 
 // "1,2,3" -> {1, 2, 3}; each label in [1, 32767]. Throws InputError naming `what` otherwise.

@@ -85,12 +85,12 @@ TEST_CASE("pelvimesh rasterize --sagittal-mri: the real bladder keeps its 73 mL 
   CHECK(L.dims[0] == 344);
   CHECK(L.dims[1] == 262);
   const double ml = count_label(L, 14) * L.voxel_volume() / 1000.0;
-  CHECK(ml == doctest::Approx(73.0).epsilon(0.04));
+  CHECK(ml == doctest::Approx(73.45).epsilon(0.01));
   // Oblique grid, same volume within the same error; the output exists now: refused, then forced.
   CHECK(run_cli("rasterize " + stl + " --sagittal-mri --obliquity 5 --seed 1 -o " + mask.string()).exit_code == 1);
   CHECK(run_cli("rasterize " + stl + " --sagittal-mri --obliquity 5 --seed 1 --force -o " + mask.string()).exit_code == 0);
   const pm::geo::LabelMap O = pm::geo::read_label_map(mask.string());
-  CHECK(count_label(O, 1) * O.voxel_volume() / 1000.0 == doctest::Approx(73.0).epsilon(0.04));
+  CHECK(count_label(O, 1) * O.voxel_volume() / 1000.0 == doctest::Approx(73.45).epsilon(0.01));
   CHECK(O.voxel_to_world != L.voxel_to_world);
   // Usage errors: no grid, two grids, bad labels; a missing mesh is a failed run.
   CHECK(run_cli("rasterize " + stl + " -o " + mask.string()).exit_code == 2);

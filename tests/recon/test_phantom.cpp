@@ -123,9 +123,9 @@ TEST_CASE("phantom organs never overlap: no triangle of one meets a triangle of 
     // The label map shows each organ where its own voxelisation does.
     const auto& L = s.clean_labels;
     for (int a = 0; a < 3; ++a) {
-      const pm::geo::Mask m = pm::geo::voxelize(s.surfaces[a], L.dims, L.voxel_to_world, {4});
+      const pm::geo::Mask m = pm::geo::voxelize(s.surfaces[a], L.dims, L.voxel_to_world, {PhantomOptions{}.supersample});
       for (int b = a + 1; b < 3; ++b) {
-        const pm::geo::Mask n = pm::geo::voxelize(s.surfaces[b], L.dims, L.voxel_to_world, {4});
+        const pm::geo::Mask n = pm::geo::voxelize(s.surfaces[b], L.dims, L.voxel_to_world, {PhantomOptions{}.supersample});
         long long both = 0;
         for (std::size_t v = 0; v < m.size(); ++v) both += m.data[v] && n.data[v];
         CHECK(both == 0);
@@ -163,6 +163,11 @@ TEST_CASE("phantom volumes and dimensions stay inside the documented ranges (10 
     CHECK(cb.y() > cr.y());
     CHECK(cu.y() > cr.y() - 30.0);
     CHECK(cu.z() > s.surfaces[0].V.col(2).minCoeff());
+    // Partial volume with an odd supersampling (no 50 % ties) keeps the mask volume unbiased.
+    for (int o = 0; o < 3; ++o) {
+      const long long n = std::count(s.clean_labels.data.begin(), s.clean_labels.data.end(), o + 1);
+      CHECK(n * s.clean_labels.voxel_volume() / 1000.0 == doctest::Approx(s.volume_ml[o]).epsilon(0.02));
+    }
     any_fibroid = any_fibroid || s.params.uterus.fibroid;
     any_retroverted = any_retroverted || s.params.uterus.version_deg < 0;
     bl_lo = std::min(bl_lo, s.volume_ml[0]);
@@ -230,7 +235,7 @@ TEST_CASE("cohort on disk: exact affine, native DSC 1 against the true STL read 
     CAPTURE(organ_name(organ));
     const pm::geo::Mesh m = pm::geo::read_mesh((dir / "P001" / (std::string(organ_name(organ)) + ".stl")).string());
     CHECK(pm::geo::check_mesh(m).genus == 0);
-    const pm::geo::Mask v = pm::geo::voxelize(m, clean.dims, clean.voxel_to_world, {4});
+    const pm::geo::Mask v = pm::geo::voxelize(m, clean.dims, clean.voxel_to_world, {PhantomOptions{}.supersample});
     const int label = int(organ) + 1;
     long long both = 0, a = 0, b = 0;
     for (std::size_t i = 0; i < v.size(); ++i) {
