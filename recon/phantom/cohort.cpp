@@ -151,6 +151,9 @@ Json write_cohort(const std::string& dir, const CohortOptions& options) {
       if (noisy) {
         geo::write_label_map((sub / "labels_clean.nii.gz").string(), s.clean_labels, nifti);
         files["labels_clean"] = id + "/labels_clean.nii.gz";
+      } else {
+        std::error_code ignored;  // a noisy run's clean map, now stale (only reachable with overwrite)
+        fs::remove(sub / "labels_clean.nii.gz", ignored);
       }
       for (Organ o : kOrgans) {
         const std::string name = std::string(organ_name(o)) + ".stl";

@@ -3,7 +3,8 @@
 //
 // Layout of DIR (ID = "P" + zero-padded index, at least 3 digits):
 //   DIR/ID/labels.nii.gz        label map (with segmentation noise when noise != none)
-//   DIR/ID/labels_clean.nii.gz  the noise-free label map (only when noise != none)
+//   DIR/ID/labels_clean.nii.gz  the noise-free label map (only when noise != none; removed by
+//                               an overwriting run without noise)
 //   DIR/ID/bladder.stl, uterus.stl, rectum.stl   true surfaces, binary STL, world mm
 //   DIR/ID/params.json          subject_json plus the image grid
 //   DIR/cohort.json, DIR/cohort.csv   the manifest (paths relative to DIR)

@@ -41,7 +41,10 @@ TEST_CASE("pelvimesh phantom: writes a cohort, refuses to overwrite without --fo
   CHECK(again.exit_code == 1);
   CHECK(again.err.find("exists") != std::string::npos);
   CHECK(std::count(again.err.begin(), again.err.end(), '\n') == 1);
+  CHECK(run_cli("phantom --subjects 2 --seed 5 --force -o " + dir.string()).exit_code == 0);
+  CHECK_FALSE(fs::exists(dir / "P001/labels_clean.nii.gz"));
   CHECK(run_cli("phantom --subjects 2 --seed 5 --noise mild --force -o " + dir.string()).exit_code == 0);
+  CHECK(fs::exists(dir / "P001/labels_clean.nii.gz"));
   const auto bad = run_cli("phantom --noise loud -o " + dir.string());
   CHECK(bad.exit_code == 2);
   CHECK(std::count(bad.err.begin(), bad.err.end(), '\n') == 1);
