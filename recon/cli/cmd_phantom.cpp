@@ -1,10 +1,9 @@
-#include <unistd.h>
-
 #include <cstdio>
 #include <iostream>
 
 #include "common/parallel.h"
 #include "recon/cli/args.h"
+#include "recon/cli/outputs.h"
 #include "recon/phantom/cohort.h"
 #include "recon/phantom/rasterize.h"
 
@@ -66,8 +65,7 @@ int run_phantom(int argc, char** argv) {
     options.phantom.mri.max_obliquity_deg = obliquity;
     options.phantom.supersample = supersample;
     options.overwrite = force ? Overwrite::allow : Overwrite::refuse;
-    const bool terminal = isatty(2);
-    if (terminal)
+    if (stderr_is_terminal())
       options.progress = [](int done, int total) {
         std::fprintf(stderr, "\rphantom: %d/%d subjects", done, total);
         if (done == total) std::fprintf(stderr, "\n");

@@ -6,6 +6,7 @@
 #include "geometry/io/nifti.h"
 #include "geometry/mesh_measures.h"
 #include "recon/cli/args.h"
+#include "recon/cli/outputs.h"
 #include "recon/phantom/rasterize.h"
 
 namespace pm::cli {
@@ -60,6 +61,9 @@ int run_rasterize(int argc, char** argv) {
     if (!(obliquity >= 0.0 && obliquity <= 15.0)) throw UsageError("--obliquity: must be in [0, 15] degrees");
     if (!sagittal && obliquity > 0.0) throw UsageError("--obliquity needs --sagittal-mri");
     const std::vector<int> labels = parse_labels(labels_text, meshes.size());
+    std::vector<std::string> inputs = meshes;
+    if (!like.empty()) inputs.push_back(like);
+    check_output(out, inputs, force);
     ThreadLimit limit(threads);
 
     std::vector<geo::Mesh> loaded;

@@ -100,5 +100,7 @@ TEST_CASE("pelvimesh rasterize --sagittal-mri: the real bladder keeps its 73 mL 
   CHECK(run_cli("rasterize " + stl + " --sagittal-mri --like " + mask.string() + " -o x.nii.gz").exit_code == 2);
   CHECK(run_cli("rasterize " + stl + " --sagittal-mri --labels 1,2 -o x.nii.gz").exit_code == 2);
   CHECK(run_cli("rasterize /no/such.stl --sagittal-mri -o " + (dir / "y.nii.gz").string()).exit_code == 1);
+  // An output that is also an input is refused even with --force.
+  CHECK(run_cli("rasterize " + stl + " --like " + mask.string() + " --force -o " + mask.string()).exit_code == 1);
   fs::remove_all(dir);
 }
