@@ -4,6 +4,7 @@ namespace pm::cli {
 
 int run_info(int argc, char** argv);
 int run_surface(int argc, char** argv);
+int run_fit(int argc, char** argv);
 int run_demo(int argc, char** argv);
 int run_phantom(int argc, char** argv);
 int run_rasterize(int argc, char** argv);
@@ -12,9 +13,10 @@ const std::vector<Command>& commands() {
   static const std::vector<Command> list = {
       {"info", "describe a NIfTI label map or a surface mesh", run_info},
       {"surface", "classic surface of one organ: marching cubes, slice interpolation, smoothing", run_surface},
-      {"demo", "run the main job on the bundled sample", run_demo},
       {"phantom", "generate a synthetic pelvic MRI cohort: label maps, true surfaces, split", run_phantom},
       {"rasterize", "turn closed meshes into an MRI-like label map (partial volume)", run_rasterize},
+      {"fit", "cold-start reconstruction: deform a sphere template onto each organ", run_fit},
+      {"demo", "run the main job on the bundled sample", run_demo},
   };
   return list;
 }

@@ -1,0 +1,137 @@
+// pelvimesh fit: cold-start reconstruction of one or more organs from a label map by deforming a
+// sphere template with the paper's objective.
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include "common/file_io.h"
+#include "common/parallel.h"
+#include "geometry/io/mesh_io.h"
+#include "geometry/io/nifti.h"
+#include "recon/cli/args.h"
+#include "recon/cli/label_args.h"
+#include "recon/cli/outputs.h"
+#include "recon/fit.h"
+#include "recon/initial_surface.h"
+#include "recon/organ_summary.h"
+
+namespace pm::cli {
+
+namespace {
+
+std::string convergence_csv(const std::vector<std::pair<std::string, recon::FitResult>>& fits) {
+  std::ostringstream csv;
+  csv.precision(9);
+  csv << "organ,iteration,total,chamfer,edge,laplacian,normal,dsc\n";
+  for (const auto& [name, fit] : fits)
+    for (const auto& r : fit.log)
+      csv << name << ',' << r.iteration << ',' << r.total << ',' << r.chamfer << ',' << r.edge << ',' << r.laplacian
+          << ',' << r.normal << ',' << (r.dsc >= 0 ? std::to_string(r.dsc) : std::string()) << '\n';
+  return csv.str();
+}
+
+}  // namespace
+
+int run_fit(int argc, char** argv) {
+  return run_guarded("fit", [&] {
+    std::vector<std::string> inputs;
+    std::string label, labels, output, out_dir, log_path, json_path, optimizer = "adam";
+    recon::FitOptions options;
+    int threads = 0, log_every = 10;
+    bool interpolate = false, strict = false, force = false;
+    ArgParser args("fit",
+                   "Cold-start reconstruction: deforms an icosphere template onto each organ's initial surface\n"
+                   "(marching cubes of the cleaned mask, or its slice interpolation) by minimising chamfer +\n"
+                   "1.0 edge + 0.1 Laplacian + 0.01 normal in the canonical frame, then maps it back to world mm.");
+    args.positional("MASK", "label map (.nii / .nii.gz)", &inputs);
+    args.option("label", 0, "N[,M...]", "one organ made of these labels", &label);
+    args.option("labels", 0, "NAME=N,...", "several organs, e.g. bladder=1,uterus=2,rectum=3", &labels);
+    args.option("iterations", 0, "N", "optimisation steps", &options.iterations);
+    args.option("template-level", 0, "L", "icosphere level of the template (4: 2562 vertices)", &options.template_level);
+    args.option("optimizer", 0, "NAME", "adam or sgd (momentum 0.9)", &optimizer);
+    args.option("lr", 0, "RATE", "learning rate", &options.learning_rate);
+    args.option("seed", 0, "S", "seed of the point sampling", &options.seed);
+    args.flag("interpolate", "fit the slice-interpolated initial surface instead of plain marching cubes", &interpolate);
+    args.option("output", 'o', "OUT", "surface file for a single organ (.stl, .obj, .ply, .off, .vtk)", &output);
+    args.option("out-dir", 0, "DIR", "directory for one NAME.stl per organ", &out_dir);
+    args.option("log", 0, "FILE", "convergence log as CSV (terms and DSC vs the mask)", &log_path);
+    args.option("log-every", 0, "K", "iterations between log rows", &log_every);
+    args.option("json", 0, "FILE", "JSON summary per organ", &json_path);
+    args.option("threads", 0, "N", "worker threads (0: all cores)", &threads);
+    args.flag("strict", "fail when a mask has several components", &strict);
+    args.flag("force", "replace existing output files", &force);
+    if (!args.parse(argc, argv, 2)) return 0;
+    const std::vector<Organ> organs = parse_organs(label, labels);
+    if (optimizer == "adam") options.optimizer = recon::Optimizer::adam;
+    else if (optimizer == "sgd") options.optimizer = recon::Optimizer::sgd_momentum;
+    else throw UsageError("--optimizer: expected adam or sgd, got '" + optimizer + "'");
+    if (options.iterations < 0) throw UsageError("--iterations must be >= 0");
+    if (options.template_level < 1 || options.template_level > 6) throw UsageError("--template-level must be 1..6");
+    if (output.empty() == out_dir.empty()) throw UsageError("give exactly one of -o OUT or --out-dir DIR");
+    if (!output.empty() && organs.size() != 1) throw UsageError("-o takes one organ; use --out-dir for several");
+    std::vector<std::string> outputs;
+    for (const auto& o : organs)
+      outputs.push_back(output.empty() ? (std::filesystem::path(out_dir) / (o.name + ".stl")).string() : output);
+    if (!out_dir.empty()) ensure_directory(out_dir);
+    for (const auto& o : outputs) check_output(o, inputs, force);
+    if (!log_path.empty()) check_output(log_path, inputs, force);
+    if (!json_path.empty()) check_output(json_path, inputs, force);
+    options.log_every = log_path.empty() ? 0 : std::max(1, log_every);
+    ThreadLimit limit(threads);
+
+    const std::string& mask_path = inputs[0];
+    const geo::LabelMap label_map = geo::read_label_map(mask_path);
+    recon::InitialSurfaceOptions surface_options;
+    surface_options.method = interpolate ? recon::SurfaceMethod::slice_interpolation : recon::SurfaceMethod::marching_cubes;
+    surface_options.strict = strict;
+    const bool terminal = stderr_is_terminal();
+    std::vector<std::pair<std::string, recon::FitResult>> fits;
+    std::vector<geo::Mesh> meshes;
+    Json summary = Json::object();
+    summary["input"] = mask_path;
+    Json organ_json = Json::array();
+    for (std::size_t k = 0; k < organs.size(); ++k) {
+      const Organ& organ = organs[k];
+      const recon::InitialSurface initial = recon::initial_surface(label_map, organ.labels, mask_path, surface_options);
+      for (const auto& w : initial.warnings) std::cerr << "pelvimesh fit: " << organ.name << ": warning: " << w << "\n";
+      recon::FitProgress progress;
+      if (terminal)
+        progress = [&](int it, double loss) {
+          if (it % 25 == 0) std::fprintf(stderr, "\rpelvimesh fit: %s %d/%d  loss %.5g   ", organ.name.c_str(), it,
+                                         options.iterations, loss);
+        };
+      recon::FitResult fit = recon::fit_template(initial.mesh, options, &initial.mask, nullptr, progress);
+      if (terminal) std::fprintf(stderr, "\r%*s\r", 70, "");
+      const recon::SurfaceFacts facts = recon::surface_facts(fit.mesh, initial.mask);
+      if (!facts.report.fe_ready())
+        std::cerr << "pelvimesh fit: " << organ.name << ": warning: the result is not FE-ready: " << facts.report.summary()
+                  << "\n";
+      std::printf("%-10s %5d vertices  %8.2f mL (mask %.2f)  native DSC %.4f  loss %.4g  %d iterations  %.2f s%s\n",
+                  organ.name.c_str(), facts.vertices, facts.volume_ml, facts.mask_volume_ml, facts.native_dsc,
+                  fit.final_terms.total, fit.iterations, fit.seconds, facts.report.fe_ready() ? "" : "  NOT FE-ready");
+      Json j = recon::to_json(facts);
+      j["organ"] = organ.name;
+      j["labels"] = Json::array_of(organ.labels);
+      j["output"] = outputs[k];
+      j["iterations"] = fit.iterations;
+      j["final_loss"] = fit.final_terms.total;
+      j["final_chamfer"] = fit.final_terms.chamfer;
+      j["seconds"] = fit.seconds;
+      Json warnings = Json::array();
+      for (const auto& w : initial.warnings) warnings.push_back(w);
+      j["warnings"] = warnings;
+      organ_json.push_back(j);
+      meshes.push_back(fit.mesh);
+      fits.emplace_back(organ.name, std::move(fit));
+    }
+    // Everything computed: now write, each file atomically.
+    for (std::size_t k = 0; k < organs.size(); ++k) geo::write_mesh(outputs[k], meshes[k]);
+    if (!log_path.empty()) write_file_atomic(log_path, convergence_csv(fits));
+    summary["organs"] = organ_json;
+    if (!json_path.empty()) write_json(json_path, summary);
+    return 0;
+  });
+}
+
+}  // namespace pm::cli
