@@ -1,0 +1,82 @@
+#include "nn/cross_attention.h"
+
+#include <cmath>
+
+#include "common/error.h"
+
+namespace pm::nn {
+
+namespace {
+
+void check_offsets(const char* what, std::span<const int> offsets, ad::Index rows) {
+  if (offsets.empty() || offsets.front() != 0 || offsets.back() != rows)
+    throw InputError(std::string("CrossAttention: ") + what + " offsets must run from 0 to " + std::to_string(rows));
+  for (std::size_t s = 0; s + 1 < offsets.size(); ++s)
+    if (offsets[s + 1] < offsets[s]) throw InputError(std::string("CrossAttention: ") + what + " offsets decrease");
+}
+
+}  // namespace
+
+template <class T>
+CrossAttention<T>::CrossAttention(const std::string& name, int query_dim, int key_dim, int model_dim, int heads, Rng& rng)
+    : heads_(heads) {
+  if (heads < 1 || model_dim % heads != 0)
+    throw InputError("CrossAttention " + name + ": model_dim " + std::to_string(model_dim) + " is not a multiple of " +
+                     std::to_string(heads) + " heads");
+  head_dim_ = model_dim / heads;
+  wq_ = Linear<T>(name + ".q", query_dim, model_dim, rng);
+  wk_ = Linear<T>(name + ".k", key_dim, model_dim, rng);
+  wv_ = Linear<T>(name + ".v", key_dim, model_dim, rng);
+  wo_ = Linear<T>(name + ".o", model_dim, model_dim, rng);
+}
+
+template <class T>
+ad::Tensor<T> CrossAttention<T>::forward(const ad::Tensor<T>& q, const ad::Tensor<T>& kv, std::span<const int> q_offsets,
+                                         std::span<const int> kv_offsets) {
+  check_offsets("query", q_offsets, q.rows());
+  check_offsets("key", kv_offsets, kv.rows());
+  if (q_offsets.size() != kv_offsets.size()) throw InputError("CrossAttention: query and key segment counts differ");
+  ad::Tape<T>& t = q.tape();
+  const ad::Tensor<T> Q = wq_.forward(q), K = wk_.forward(kv), V = wv_.forward(kv);
+  const T scale = T(1) / std::sqrt(static_cast<T>(head_dim_));
+  std::vector<ad::Tensor<T>> segments;
+  std::vector<int> one_segment;
+  for (std::size_t s = 0; s + 1 < q_offsets.size(); ++s) {
+    const int q0 = q_offsets[s], nq = q_offsets[s + 1] - q0;
+    const int k0 = kv_offsets[s], nk = kv_offsets[s + 1] - k0;
+    if (nq == 0) continue;
+    if (nk == 0) {
+      segments.push_back(t.constant(nq, heads_ * head_dim_, T(0)));
+      continue;
+    }
+    const ad::Tensor<T> Qs = ad::slice_rows(Q, q0, nq), Ks = ad::slice_rows(K, k0, nk), Vs = ad::slice_rows(V, k0, nk);
+    one_segment.assign(static_cast<std::size_t>(nk), 0);
+    std::vector<ad::Tensor<T>> heads;
+    for (int h = 0; h < heads_; ++h) {
+      const int c0 = h * head_dim_;
+      const ad::Tensor<T> Qh = heads_ == 1 ? Qs : ad::slice_cols(Qs, c0, head_dim_);
+      const ad::Tensor<T> Kh = heads_ == 1 ? Ks : ad::slice_cols(Ks, c0, head_dim_);
+      const ad::Tensor<T> Vh = heads_ == 1 ? Vs : ad::slice_cols(Vs, c0, head_dim_);
+      const ad::Tensor<T> scores_t = ad::matmul(Kh, Qh, ad::Op::none, ad::Op::transpose) * scale;  // nk x nq
+      const ad::Tensor<T> attention_t = ad::segment_softmax(scores_t, one_segment, 1);  // columns sum to 1
+      heads.push_back(ad::matmul(attention_t, Vh, ad::Op::transpose, ad::Op::none));    // nq x head_dim
+    }
+    segments.push_back(heads_ == 1 ? heads.front() : ad::concat_cols(heads));
+  }
+  if (segments.empty()) return wo_.forward(t.constant(0, heads_ * head_dim_, T(0)));
+  const ad::Tensor<T> mixed = segments.size() == 1 ? segments.front() : ad::concat_rows(segments);
+  return wo_.forward(mixed);
+}
+
+template <class T>
+std::vector<ad::Parameter<T>*> CrossAttention<T>::parameters() {
+  std::vector<ad::Parameter<T>*> out;
+  for (Linear<T>* l : {&wq_, &wk_, &wv_, &wo_})
+    for (auto* p : l->parameters()) out.push_back(p);
+  return out;
+}
+
+template class CrossAttention<float>;
+template class CrossAttention<double>;
+
+}  // namespace pm::nn
