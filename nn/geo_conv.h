@@ -40,6 +40,8 @@ public:
 
   // gates: one per edge of g, from rbf_gates (converted to T).
   ad::Tensor<T> forward(const ad::Tensor<T>& x, const Graph& g, std::span<const T> gates);
+  // The "1DConv" ablation (paper Table 2): the same W and b with no neighbourhood, y_i = x_i W + b.
+  ad::Tensor<T> forward_pointwise(const ad::Tensor<T>& x) { return linear_.forward(x); }
   std::vector<ad::Parameter<T>*> parameters() { return linear_.parameters(); }
 
 private:

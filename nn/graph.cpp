@@ -5,6 +5,7 @@
 #include <string>
 
 #include "common/error.h"
+#include "geometry/kdtree.h"
 
 namespace pm::nn {
 
@@ -90,18 +91,19 @@ Graph knn_graph(const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>&
   for (std::size_t s = 0; s + 1 < cloud_offsets.size(); ++s)
     if (cloud_offsets[s + 1] < cloud_offsets[s]) throw InputError("knn_graph: cloud offsets decrease");
   std::vector<int> target, source;
-  std::vector<std::pair<double, int>> candidates;
   for (std::size_t s = 0; s + 1 < cloud_offsets.size(); ++s) {
     const int begin = cloud_offsets[s], end = cloud_offsets[s + 1];
     const int kk = std::min(k, end - begin - 1);
     if (kk <= 0) continue;
-    // Brute force per cloud (2048 points: ~4M distances, a few ms, once per sample).
-    for (int i = begin; i < end; ++i) {
-      candidates.clear();
-      for (int j = begin; j < end; ++j)
-        if (j != i) candidates.emplace_back((P.row(i) - P.row(j)).squaredNorm(), j);
-      std::partial_sort(candidates.begin(), candidates.begin() + kk, candidates.end());
-      for (int m = 0; m < kk; ++m) target.push_back(i), source.push_back(candidates[m].second);
+    // k + 1 nearest of the cloud's own tree: the point itself is among them (distance 0) unless
+    // duplicates tie with it, so drop the query's own index and keep the first kk others.
+    const geo::MatX3d cloud = P.middleRows(begin, end - begin);
+    const geo::KdTree tree(cloud);
+    const auto knn = tree.knn_all(cloud, kk + 1);
+    for (int i = 0; i < end - begin; ++i) {
+      int kept = 0;
+      for (int m = 0; m < kk + 1 && kept < kk; ++m)
+        if (const int j = knn.index(i, m); j != i) target.push_back(begin + i), source.push_back(begin + j), ++kept;
     }
   }
   return build_csr(static_cast<int>(P.rows()), static_cast<int>(P.rows()), std::move(target), std::move(source));

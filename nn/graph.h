@@ -46,7 +46,7 @@ Graph repeat_graph(const Graph& g, int copies);
 
 // k-NN graph of a batch of point clouds: P #P x 3, cloud s is rows [cloud_offsets[s],
 // cloud_offsets[s+1]). Each point's sources are its min(k, size - 1) nearest other points of its
-// own cloud (ties broken by the lower index), so clouds of different sizes work. Throws
+// own cloud (geo::KdTree; ties broken by the lower index), so clouds of different sizes work. Throws
 // InputError when k < 1 or the offsets are not a non-decreasing cover of the rows.
 Graph knn_graph(const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>& P,
                 std::span<const int> cloud_offsets, int k);
