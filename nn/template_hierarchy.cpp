@@ -3,6 +3,8 @@
 #include <string>
 
 #include "common/error.h"
+#include "geometry/icosphere.h"
+#include "geometry/topology.h"
 
 namespace pm::nn {
 
@@ -26,6 +28,27 @@ std::vector<T> as(const std::vector<double>& v) {
 }
 
 }  // namespace
+
+TemplateHierarchy icosphere_template(int finest_level, int num_levels) {
+  const int coarsest = finest_level - num_levels + 1;
+  if (num_levels < 1 || coarsest < 0 || finest_level > geo::kMaxIcosphereLevel)
+    throw InputError("icosphere_template: levels " + std::to_string(coarsest) + ".." + std::to_string(finest_level) +
+                     " outside 0.." + std::to_string(geo::kMaxIcosphereLevel));
+  const geo::IcosphereHierarchy ico = geo::icosphere_hierarchy(finest_level);
+  TemplateHierarchy h;
+  for (int level = finest_level; level >= coarsest; --level) {
+    const geo::Mesh& m = ico.levels[static_cast<std::size_t>(level)];
+    h.levels.push_back({m.V, geo::unique_edges(m.F)});
+    if (level == coarsest) break;
+    // Maps between icosphere level - 1 (coarse) and level (fine).
+    const auto l = static_cast<std::size_t>(level - 1);
+    h.pool.push_back(ico.pool[l]);
+    std::vector<std::vector<int>> up;
+    for (const auto& pr : ico.parents[l]) up.push_back(pr[0] == pr[1] ? std::vector<int>{pr[0]} : std::vector<int>{pr[0], pr[1]});
+    h.unpool.push_back(std::move(up));
+  }
+  return h;
+}
 
 void validate(const TemplateHierarchy& h) {
   if (h.levels.empty()) throw InputError("template hierarchy: no levels");

@@ -29,6 +29,11 @@ struct TemplateHierarchy {
   std::vector<std::vector<std::vector<int>>> unpool;  // levels.size() - 1 maps, coarse l+1 -> fine l
 };
 
+// The icosphere template (geometry/icosphere.h): levels finest_level, finest_level - 1, ...,
+// finest_level - num_levels + 1 (METHOD.md §3 default: 4, 3, 2). Throws InputError when a level
+// would fall outside 0..geo::kMaxIcosphereLevel.
+TemplateHierarchy icosphere_template(int finest_level = 4, int num_levels = 3);
+
 // Throws InputError when the maps do not match the levels' sizes or index outside them.
 void validate(const TemplateHierarchy& h);
 
