@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "common/error.h"
+#include "nn/row_softmax.h"
 
 namespace pm::nn {
 
@@ -37,10 +38,10 @@ ad::Tensor<T> CrossAttention<T>::forward(const ad::Tensor<T>& q, const ad::Tenso
   check_offsets("key", kv_offsets, kv.rows());
   if (q_offsets.size() != kv_offsets.size()) throw InputError("CrossAttention: query and key segment counts differ");
   ad::Tape<T>& t = q.tape();
-  const ad::Tensor<T> Q = wq_.forward(q), K = wk_.forward(kv), V = wv_.forward(kv);
+  // The 1/sqrt(head_dim) score scale is applied once to the queries rather than to every score.
   const T scale = T(1) / std::sqrt(static_cast<T>(head_dim_));
+  const ad::Tensor<T> Q = wq_.forward(q) * scale, K = wk_.forward(kv), V = wv_.forward(kv);
   std::vector<ad::Tensor<T>> segments;
-  std::vector<int> one_segment;
   for (std::size_t s = 0; s + 1 < q_offsets.size(); ++s) {
     const int q0 = q_offsets[s], nq = q_offsets[s + 1] - q0;
     const int k0 = kv_offsets[s], nk = kv_offsets[s + 1] - k0;
@@ -49,17 +50,18 @@ ad::Tensor<T> CrossAttention<T>::forward(const ad::Tensor<T>& q, const ad::Tenso
       segments.push_back(t.constant(nq, heads_ * head_dim_, T(0)));
       continue;
     }
-    const ad::Tensor<T> Qs = ad::slice_rows(Q, q0, nq), Ks = ad::slice_rows(K, k0, nk), Vs = ad::slice_rows(V, k0, nk);
-    one_segment.assign(static_cast<std::size_t>(nk), 0);
+    auto rows = [](const ad::Tensor<T>& x, int begin, int count) {
+      return begin == 0 && count == x.rows() ? x : ad::slice_rows(x, begin, count);
+    };
+    const ad::Tensor<T> Qs = rows(Q, q0, nq), Ks = rows(K, k0, nk), Vs = rows(V, k0, nk);
     std::vector<ad::Tensor<T>> heads;
     for (int h = 0; h < heads_; ++h) {
       const int c0 = h * head_dim_;
       const ad::Tensor<T> Qh = heads_ == 1 ? Qs : ad::slice_cols(Qs, c0, head_dim_);
       const ad::Tensor<T> Kh = heads_ == 1 ? Ks : ad::slice_cols(Ks, c0, head_dim_);
       const ad::Tensor<T> Vh = heads_ == 1 ? Vs : ad::slice_cols(Vs, c0, head_dim_);
-      const ad::Tensor<T> scores_t = ad::matmul(Kh, Qh, ad::Op::none, ad::Op::transpose) * scale;  // nk x nq
-      const ad::Tensor<T> attention_t = ad::segment_softmax(scores_t, one_segment, 1);  // columns sum to 1
-      heads.push_back(ad::matmul(attention_t, Vh, ad::Op::transpose, ad::Op::none));    // nq x head_dim
+      const ad::Tensor<T> scores = ad::matmul(Qh, Kh, ad::Op::none, ad::Op::transpose);  // nq x nk
+      heads.push_back(ad::matmul(row_softmax(scores), Vh));                                // nq x head_dim
     }
     segments.push_back(heads_ == 1 ? heads.front() : ad::concat_cols(heads));
   }

@@ -6,8 +6,7 @@
 //   Q = q Wq + bq, K = kv Wk + bk, V = kv Wv + bv   (model_dim = heads x head_dim)
 //   head h of segment s: softmax_rows(Q_sh K_sh^T / sqrt(head_dim)) V_sh
 //   out = concat_heads Wo + bo, #Nq x model_dim
-// A segment without keys gives out = bo for its queries. The scores are computed transposed
-// (K Q^T, keys on rows) so the row softmax is ad::segment_softmax over one segment.
+// A segment without keys gives out = bo for its queries. The row softmax is nn::row_softmax.
 // Initialisation: the four projections as in linear.h. Parameters "<name>.{q,k,v,o}.*".
 // Throws InputError when the offsets do not cover the rows or their segment counts differ.
 #pragma once

@@ -1,10 +1,12 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "common/error.h"
 #include "nn/graph.h"
 #include "nn/graph_ops.h"
+#include "nn/row_softmax.h"
 #include "tests/support/gradcheck.h"
 
 using namespace pm;
@@ -109,4 +111,18 @@ TEST_CASE("neighbor_max and neighbor_weighted_sum: naive loops, gradients, isola
     return nn::neighbor_weighted_sum(in[0], g, std::span<const double>(w)); }, {x});
   CHECK_THROWS_AS(nn::neighbor_max(t.constant(Md(4, 3)), g), ad::ShapeError);
   CHECK_THROWS_AS(nn::neighbor_weighted_sum(t.constant(x), g, std::span<const double>(w.data(), 3)), ad::ShapeError);
+}
+
+TEST_CASE("row_softmax: rows sum to 1, matches a naive loop, gradient") {
+  Rng rng(6);
+  const Md a = random_matrix(4, 5, rng, -3, 3);
+  ad::Tape<double> t;
+  const Md y = nn::row_softmax(t.constant(a)).value();
+  for (int r = 0; r < 4; ++r) {
+    double z = 0;
+    for (int c = 0; c < 5; ++c) z += std::exp(a(r, c));
+    for (int c = 0; c < 5; ++c) CHECK(y(r, c) == doctest::Approx(std::exp(a(r, c)) / z).epsilon(1e-14));
+  }
+  CHECK_GRADIENT([&](ad::Tape<double>&, const std::vector<TensorD>& in) { return nn::row_softmax(in[0]); }, {a});
+  CHECK(nn::row_softmax(t.constant(Md(3, 0))).value().cols() == 0);
 }
