@@ -7,15 +7,18 @@
 //                   batch structure (k-NN, cells) is prepared once, outside the timing, as a
 //                   training loop caches it
 //   prepare_batch   that structure step for one 2048-point cloud
-// Counters: ms_per_sample, params, peak_rss_mb (getrusage ru_maxrss of the process so far).
+// Counters: ms_per_sample (printed with an "s" suffix by Google Benchmark: read it as ms),
+// params, peak_rss_mb (getrusage ru_maxrss of the process so far: run one benchmark per process,
+// e.g. --benchmark_filter='model_step/2/8/0/100/2$', for the peak of one configuration).
+// CPU time is the process's (both threads).
 #include <benchmark/benchmark.h>
 #include <sys/resource.h>
 
 #include "common/parallel.h"
 #include "common/rng.h"
-#include "nn/edge_conv.h"
-#include "nn/graph_ops.h"
-#include "nn/model.h"
+#include "nn/layers/edge_conv.h"
+#include "nn/graph/graph_ops.h"
+#include "nn/model/model.h"
 
 namespace ad = pm::ad;
 namespace nn = pm::nn;
@@ -104,7 +107,11 @@ const nn::TemplateHierarchy& default_template() {
   return h;
 }
 
-// Args: threads, batch size, conv kind (0 geo, 1 pointwise), width scale (percent of default).
+// Args: threads, batch size, conv kind (0 geo, 1 pointwise), width scale (percent of default),
+// batching (0: one pass over the concatenated batch, 1: one pass per sample on the same tape,
+// gradients accumulated in the parameters; the samples do not interact, so the gradient is the
+// same; 2: as 1, but two samples at a time on two tapes in parallel, leaf gradients kept on the
+// tapes and added into the parameters in tape order).
 void model_step(benchmark::State& state) {
   pm::ThreadLimit limit(static_cast<int>(state.range(0)));
   const int B = static_cast<int>(state.range(1));
@@ -118,15 +125,42 @@ void model_step(benchmark::State& state) {
   }
   nn::Model<float> model(config, default_template());
   pm::Rng rng(7);
-  const nn::Batch batch = make_batch(B, 2048, rng);
-  const nn::BatchStructure s = nn::prepare_batch(batch, config.k, config.cells_per_axis);
-  const M target = M::Constant(static_cast<ad::Index>(B) * model.template_vertices(), 3, 0.1f);
-  ad::Tape<float> tape;
+  const bool per_sample = state.range(4) >= 1, two_tapes = state.range(4) == 2;
+  std::vector<nn::Batch> batches;
+  if (per_sample)
+    for (int b = 0; b < B; ++b) batches.push_back(make_batch(1, 2048, rng));
+  else
+    batches.push_back(make_batch(B, 2048, rng));
+  std::vector<nn::BatchStructure> structures;
+  for (const auto& b : batches) structures.push_back(nn::prepare_batch(b, config.k, config.cells_per_axis));
+  const int rows_per_pass = (per_sample ? 1 : B) * model.template_vertices();
+  const M target = M::Constant(rows_per_pass, 3, 0.1f);
+  ad::Tape<float> tape, second_tape;
+  const float weight = 1.0f / static_cast<float>(batches.size());
+  auto pass = [&](ad::Tape<float>& t, std::size_t b, ad::LeafGradients leaves) {
+    t.clear();
+    const auto out = model.forward(t, batches[b], structures[b]);
+    t.backward(ad::mean(ad::square(out - t.constant(target))) * weight, leaves);
+  };
+  auto add_leaf_gradients = [](ad::Tape<float>& t) {
+    for (std::size_t i = 0; i < t.size(); ++i)
+      if (const auto& n = t.node(static_cast<int>(i)); n.leaf && n.needs_grad) n.leaf->grad += n.grad;
+  };
   auto step = [&] {
-    tape.clear();
-    const auto loss = ad::mean(ad::square(model.forward(tape, batch, s) - tape.constant(target)));
     for (auto* p : model.parameters()) p->zero_grad();
-    tape.backward(loss);
+    if (!two_tapes) {
+      for (std::size_t b = 0; b < batches.size(); ++b) pass(tape, b, ad::LeafGradients::accumulate_into_parameters);
+      return;
+    }
+    for (std::size_t b = 0; b < batches.size(); b += 2) {
+      pm::parallel_for(2, 1, [&](std::ptrdiff_t i0, std::ptrdiff_t i1) {
+        for (std::ptrdiff_t i = i0; i < i1; ++i)
+          if (b + static_cast<std::size_t>(i) < batches.size())
+            pass(i == 0 ? tape : second_tape, b + static_cast<std::size_t>(i), ad::LeafGradients::keep_on_tape);
+      });
+      add_leaf_gradients(tape);
+      if (b + 1 < batches.size()) add_leaf_gradients(second_tape);
+    }
   };
   step();  // warm-up: the first pass allocates the tape's buffers, later passes reuse them
   for (auto _ : state) {
@@ -138,7 +172,7 @@ void model_step(benchmark::State& state) {
   state.counters["params"] = static_cast<double>(model.parameter_count());
   state.counters["peak_rss_mb"] = peak_rss_mb();
   state.counters["tape_nodes"] = static_cast<double>(tape.size());
-  state.counters["cells_per_cloud"] = static_cast<double>(s.num_cells) / B;
+  state.counters["cells_per_cloud"] = static_cast<double>(structures[0].num_cells) / (per_sample ? 1 : B);
 }
 
 void prepare_batch(benchmark::State& state) {
@@ -150,13 +184,13 @@ void prepare_batch(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(edge_conv_reference)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(edge_conv_gather_add)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(edge_conv_fused_max)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(edge_conv_reference)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime()->MinTime(2.0);
+BENCHMARK(edge_conv_gather_add)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime()->MinTime(2.0);
+BENCHMARK(edge_conv_fused_max)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime()->MinTime(2.0);
 BENCHMARK(model_step)
-    ->Args({2, 1, 0, 100})->Args({2, 8, 0, 100})->Args({2, 8, 1, 100})
-    ->Args({2, 8, 0, 50})->Args({2, 8, 0, 200})
-    ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(3.0);
+    ->Args({2, 1, 0, 100, 0})->Args({2, 8, 0, 100, 0})->Args({2, 8, 0, 100, 1})->Args({2, 8, 0, 100, 2})->Args({2, 8, 1, 100, 2})
+    ->Args({2, 8, 0, 50, 2})->Args({2, 8, 0, 200, 2})->Args({1, 1, 0, 100, 0})
+    ->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime()->MinTime(3.0);
 BENCHMARK(prepare_batch)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 BENCHMARK_MAIN();
