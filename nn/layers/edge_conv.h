@@ -25,14 +25,16 @@
 
 namespace pm::nn {
 
+struct EdgeConvOptions {
+  Activation activation = Activation::leaky_relu;
+  Normalization normalization = Normalization::layer_norm;
+  double init_scale = 1.0;  // W ~ U(-s / sqrt(2 in), s / sqrt(2 in))
+};
+
 template <class T>
 class EdgeConv {
 public:
-  struct Options {
-    Activation activation = Activation::leaky_relu;
-    Normalization normalization = Normalization::layer_norm;
-    double init_scale = 1.0;
-  };
+  using Options = EdgeConvOptions;
 
   EdgeConv() = default;
   EdgeConv(const std::string& name, int in, int out, Rng& rng, Options options);

@@ -4,23 +4,6 @@
 
 namespace pm::nn {
 
-namespace {
-
-EdgeConv<float>::Options edge_options(Activation a, Normalization n, double init_scale = 1.0) {
-  EdgeConv<float>::Options o;
-  o.activation = a;
-  o.normalization = n;
-  o.init_scale = init_scale;
-  return o;
-}
-
-template <class T>
-typename EdgeConv<T>::Options convert(const EdgeConv<float>::Options& o) {
-  return {o.activation, o.normalization, o.init_scale};
-}
-
-}  // namespace
-
 template <class T>
 Model<T>::Model(const ModelConfig& config, TemplateHierarchy hierarchy, std::uint64_t seed)
     : config_(config), hierarchy_(std::move(hierarchy)) {
@@ -32,7 +15,7 @@ Model<T>::Model(const ModelConfig& config, TemplateHierarchy hierarchy, std::uin
                      std::to_string(L));
   Rng rng(seed);
   const int O = config_.num_organs, Cp = config_.point_width, Ct = config_.template_width;
-  const auto hidden = convert<T>(edge_options(Activation::leaky_relu, Normalization::layer_norm));
+  const EdgeConvOptions hidden{Activation::leaky_relu, Normalization::layer_norm, 1.0};
   point_ec1_ = EdgeConv<T>("point.ec1", 6 + O, Cp, rng, hidden);
   point_ec2_ = EdgeConv<T>("point.ec2", Cp, Cp, rng, hidden);
   template_ec_ = EdgeConv<T>("template.ec", 3 + O, Ct, rng, hidden);
@@ -50,8 +33,7 @@ Model<T>::Model(const ModelConfig& config, TemplateHierarchy hierarchy, std::uin
     decoder_.emplace_back(name, W[l + 1] + W[l], W[l], rng);
     decoder_norm_.emplace_back(name + ".norm", W[l]);
   }
-  head_ = EdgeConv<T>("head", W[0], 3, rng,
-                      convert<T>(edge_options(Activation::none, Normalization::none, config_.head_init_scale)));
+  head_ = EdgeConv<T>("head", W[0], 3, rng, EdgeConvOptions{Activation::none, Normalization::none, config_.head_init_scale});
 }
 
 template <class T>
