@@ -118,7 +118,7 @@ void model_step(benchmark::State& state) {
   nn::ModelConfig config;
   config.conv = state.range(2) == 0 ? nn::VertexConv::geo : nn::VertexConv::pointwise;
   if (const int pct = static_cast<int>(state.range(3)); pct != 100) {
-    auto scale = [&](int w) { return std::max(2, (w * pct / 100) / 2 * 2); };
+    auto scale = [&](int w) { return std::max(2, (w * pct / 100) / 2 * 2); };  // even, for 2 heads
     config.point_width = scale(config.point_width);
     config.template_width = scale(config.template_width);
     for (int& w : config.unet_widths) w = scale(w);
@@ -189,7 +189,7 @@ BENCHMARK(edge_conv_gather_add)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealT
 BENCHMARK(edge_conv_fused_max)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime()->MinTime(2.0);
 BENCHMARK(model_step)
     ->Args({2, 1, 0, 100, 0})->Args({2, 8, 0, 100, 0})->Args({2, 8, 0, 100, 1})->Args({2, 8, 0, 100, 2})->Args({2, 8, 1, 100, 2})
-    ->Args({2, 8, 0, 50, 2})->Args({2, 8, 0, 200, 2})->Args({1, 1, 0, 100, 0})
+    ->Args({2, 8, 0, 25, 2})->Args({2, 8, 0, 50, 2})->Args({2, 8, 0, 75, 2})->Args({1, 1, 0, 100, 0})
     ->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime()->MinTime(3.0);
 BENCHMARK(prepare_batch)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 

@@ -15,14 +15,16 @@ namespace pm::nn {
 
 enum class VertexConv { geo, pointwise };  // GeoConv, or the "1DConv" ablation
 
+// Defaults: sized so that 500 epochs over 225 organs (112,500 forward + backward passes) take
+// about 40 minutes on 2 cores, i.e. ~20 ms per sample (bench/bench_nn.cpp, nn/README.md).
 struct ModelConfig {
   int num_organs = 4;        // width of the organ one-hot feature
   int k = 16;                // k-NN graph of the points
   int cells_per_axis = 8;    // attention key cells (point_batch.h)
-  int point_width = 32;      // the two point EdgeConv layers
-  int template_width = 32;   // template EdgeConv and attention model width
+  int point_width = 64;      // the two point EdgeConv layers
+  int template_width = 64;   // template EdgeConv and attention model width
   int heads = 2;
-  std::vector<int> unet_widths = {32, 48, 64};       // per template level, finest first
+  std::vector<int> unet_widths = {64, 96, 128};      // per template level, finest first
   std::vector<double> sigma_factor = {1.0, 1.0, 1.0};  // sigma_l / mean edge length of level l
   VertexConv conv = VertexConv::geo;
   GateMode gate = GateMode::single;
