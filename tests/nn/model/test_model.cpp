@@ -259,3 +259,39 @@ TEST_CASE("the full model overfits one case: sphere template to an ellipsoid, lo
   MESSAGE("overfit: loss " << first << " -> " << last << " in " << step + 1 << " Adam steps");
   CHECK(last < first / 100);
 }
+
+TEST_CASE("two samples on two tapes in parallel give the gradient of one pass after the other") {
+  Rng rng(26);
+  std::vector<nn::Batch> samples(2);
+  add_ellipsoid_cloud(samples[0], 600, {1.0, 0.6, 0.5}, 0, rng);
+  add_ellipsoid_cloud(samples[1], 500, {0.5, 1.0, 0.7}, 3, rng);
+  nn::ModelConfig c;
+  c.point_width = c.template_width = 16;
+  c.unet_widths = {16, 24, 32};
+  nn::Model<float> model(c, nn::icosphere_template(), 6);
+  std::vector<nn::BatchStructure> st;
+  for (const auto& b : samples) st.push_back(nn::prepare_batch(b, c.k, c.cells_per_axis));
+  ad::Tape<float> tapes[2];
+  auto pass = [&](int i, ad::LeafGradients leaves) {
+    tapes[i].clear();
+    tapes[i].backward(ad::mean(ad::square(model.forward(tapes[i], samples[i], st[i]))), leaves);
+  };
+  for (auto* p : model.parameters()) p->zero_grad();
+  pass(0, ad::LeafGradients::accumulate_into_parameters);
+  pass(1, ad::LeafGradients::accumulate_into_parameters);
+  std::vector<ad::Matrix<float>> sequential;
+  for (auto* p : model.parameters()) sequential.push_back(p->grad);
+  for (auto* p : model.parameters()) p->zero_grad();
+  ThreadLimit limit(2);
+  parallel_for(2, 1, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+    for (std::ptrdiff_t i = b; i < e; ++i) pass(static_cast<int>(i), ad::LeafGradients::keep_on_tape);
+  });
+  for (auto& t : tapes)
+    for (std::size_t i = 0; i < t.size(); ++i)
+      if (const auto& n = t.node(static_cast<int>(i)); n.leaf && n.needs_grad) n.leaf->grad += n.grad;
+  const auto params = model.parameters();
+  for (std::size_t k = 0; k < params.size(); ++k) {
+    INFO(params[k]->name);
+    CHECK(std::memcmp(params[k]->grad.data(), sequential[k].data(), sizeof(float) * sequential[k].size()) == 0);
+  }
+}
