@@ -1,19 +1,59 @@
 #include "geometry/point_grid.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 
 #include "common/error.h"
 #include "common/parallel.h"
+#include "geometry/kdtree.h"
 
 namespace pm::geo {
+
+namespace {
+// Rings searched on the grid before a query is handed to the KD-tree.
+constexpr int fallback_rings = 1;
+}  // namespace
+
+template <class T>
+T PointGrid<T>::squared_distance(int index, const Point& q) const {
+  // The same arithmetic as the grid search, so both paths report identical values.
+  return static_cast<T>((points_.row(index).template cast<double>() - q.template cast<double>()).squaredNorm());
+}
+
+template <class T>
+struct PointGrid<T>::Fallback {
+  explicit Fallback(const Points& points) : tree(points) {}
+  KdTreeT<T> tree;
+};
+
+template <class T>
+PointGrid<T>::PointGrid() = default;
+template <class T>
+PointGrid<T>::PointGrid(const Points& points, double cell) {
+  build(points, cell);
+}
+template <class T>
+PointGrid<T>::~PointGrid() = default;
+template <class T>
+PointGrid<T>::PointGrid(PointGrid&&) noexcept = default;
+template <class T>
+PointGrid<T>& PointGrid<T>::operator=(PointGrid&&) noexcept = default;
+
+template <class T>
+const typename PointGrid<T>::Fallback& PointGrid<T>::fallback() const {
+  if (!fallback_) fallback_ = std::make_unique<Fallback>(points_);
+  return *fallback_;
+}
 
 template <class T>
 void PointGrid<T>::build(const Points& points, double cell) {
   const Eigen::Index n = points.rows();
   if (n == 0) throw InputError("point grid: empty point set");
   if (!points.allFinite()) throw InputError("point grid: non-finite coordinates");
+  points_ = points;
+  fallback_.reset();
   const Point lo = points.colwise().minCoeff(), hi = points.colwise().maxCoeff();
   const Eigen::Vector3d extent = (hi - lo).template cast<double>().transpose();
   if (!(cell > 0)) {
@@ -67,6 +107,14 @@ long PointGrid<T>::cell_of(const Point& q, int& cx, int& cy, int& cz) const {
 
 template <class T>
 typename PointGrid<T>::Hit PointGrid<T>::nearest(const Point& q) const {
+  Hit hit = nearest_within_rings(q, fallback_rings);
+  if (hit.index >= 0) return hit;
+  const int index = fallback().tree.nearest(q).index;
+  return {index, squared_distance(index, q)};
+}
+
+template <class T>
+typename PointGrid<T>::Hit PointGrid<T>::nearest_within_rings(const Point& q, int max_ring_limit) const {
   PELVIMESH_ASSERT(!order_.empty());
   int cx, cy, cz;
   cell_of(q, cx, cy, cz);
@@ -95,7 +143,8 @@ typename PointGrid<T>::Hit PointGrid<T>::nearest(const Point& q) const {
   const double h2 = h_ * h_;
   // Grow Chebyshev rings around q's cell; in each ring visit only cells whose box can still hold
   // a closer point; stop when the whole next ring is farther than the best distance.
-  const int max_ring = std::max({nx_, ny_, nz_});
+  const int max_ring = max_ring_limit < 0 ? std::max({nx_, ny_, nz_}) : max_ring_limit;
+  bool resolved = false;
   for (int r = 0; r <= max_ring; ++r) {
     for (int z = cz - r; z <= cz + r; ++z) {
       if (z < 0 || z >= nz_) continue;
@@ -121,9 +170,12 @@ typename PointGrid<T>::Hit PointGrid<T>::nearest(const Point& q) const {
     if (cy + r < ny_ - 1) out = std::min(out, (cy + r + 1) - fy);
     if (cz - r > 0) out = std::min(out, fz - (cz - r));
     if (cz + r < nz_ - 1) out = std::min(out, (cz + r + 1) - fz);
-    if (out == std::numeric_limits<double>::infinity()) break;  // the block covers the grid
-    if (best_sorted >= 0 && out > 0 && out * out * h2 > best) break;
+    if (out == std::numeric_limits<double>::infinity() || (best_sorted >= 0 && out > 0 && out * out * h2 > best)) {
+      resolved = true;  // the block covers the grid, or nothing outside it can be closer
+      break;
+    }
   }
+  if (!resolved) return {-1, 0};
   PELVIMESH_ASSERT(best_sorted >= 0);
   return {order_[static_cast<std::size_t>(best_sorted)], static_cast<T>(best)};
 }
@@ -132,12 +184,24 @@ template <class T>
 void PointGrid<T>::nearest_all(const Points& queries, std::vector<int>& index, std::vector<T>& squared) const {
   index.resize(static_cast<std::size_t>(queries.rows()));
   squared.resize(static_cast<std::size_t>(queries.rows()));
+  std::atomic<bool> far{false};
   pm::parallel_for(queries.rows(), 512, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
     for (std::ptrdiff_t i = b; i < e; ++i) {
-      const Hit h = nearest(queries.row(i));
+      const Hit h = nearest_within_rings(queries.row(i), fallback_rings);
       index[static_cast<std::size_t>(i)] = h.index;
       squared[static_cast<std::size_t>(i)] = h.squared;
+      if (h.index < 0) far = true;
     }
+  });
+  if (!far) return;
+  const auto& tree = fallback().tree;  // built once, serially, before the parallel pass
+  pm::parallel_for(queries.rows(), 512, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+    for (std::ptrdiff_t i = b; i < e; ++i)
+      if (index[static_cast<std::size_t>(i)] < 0) {
+        const int n = tree.nearest(queries.row(i)).index;
+        index[static_cast<std::size_t>(i)] = n;
+        squared[static_cast<std::size_t>(i)] = squared_distance(n, queries.row(i));
+      }
   });
 }
 

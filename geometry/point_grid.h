@@ -7,11 +7,16 @@
 // cheaper than a tree for samples spread evenly over a surface. Results are exact (the same
 // neighbour a brute-force search returns; ties go to the lowest index), whatever the spacing.
 //
-//   points  #P x 3, row-major (copied into cell order; the caller's matrix may change afterwards)
+// Queries far from the point set (farther than a few cells, e.g. early in a fit when the mesh and
+// the target are still apart) would visit many empty cells; they are answered by a KD-tree over
+// the same points instead, built at most once per grid and only when needed.
+//
+//   points  #P x 3, row-major (copied; the caller's matrix may change afterwards)
 //   cell    edge length of a cell; by default about twice the mean sample spacing estimated from
 //           the bounding box, capped so the grid has at most ~4 cells per point
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include <Eigen/Core>
@@ -24,9 +29,12 @@ public:
   using Points = Eigen::Matrix<T, Eigen::Dynamic, 3, Eigen::RowMajor>;
   using Point = Eigen::Matrix<T, 1, 3>;
 
-  PointGrid() = default;
+  PointGrid();
   // Throws InputError for an empty point set or non-finite coordinates.
-  explicit PointGrid(const Points& points, double cell = 0.0) { build(points, cell); }
+  explicit PointGrid(const Points& points, double cell = 0.0);
+  ~PointGrid();
+  PointGrid(PointGrid&&) noexcept;
+  PointGrid& operator=(PointGrid&&) noexcept;
   void build(const Points& points, double cell = 0.0);
 
   struct Hit {
@@ -34,6 +42,8 @@ public:
     T squared = 0;    // its squared distance
   };
   Hit nearest(const Point& q) const;
+  // The same, but giving up (index -1) once the search would leave a block of (2 r + 1)^3 cells.
+  Hit nearest_within_rings(const Point& q, int max_ring) const;
 
   // Nearest point of every query row, in parallel (deterministic). `index` and `squared` are
   // resized to #Q.
@@ -43,6 +53,9 @@ public:
   double cell_size() const { return h_; }
 
 private:
+  struct Fallback;
+  const Fallback& fallback() const;
+  T squared_distance(int index, const Point& q) const;
   long cell_of(const Point& q, int& cx, int& cy, int& cz) const;
   double h_ = 1;
   Eigen::Matrix<T, 1, 3> origin_;
@@ -50,6 +63,8 @@ private:
   std::vector<int> start_;  // cell c holds sorted points [start_[c], start_[c+1])
   std::vector<int> order_;  // sorted position -> original row
   Points sorted_;           // coordinates in cell order
+  Points points_;           // coordinates in build order (for the fallback tree)
+  mutable std::unique_ptr<Fallback> fallback_;
 };
 
 }  // namespace pm::geo
