@@ -52,6 +52,11 @@ int run_fit(int argc, char** argv) {
     args.option("optimizer", 0, "NAME", "adam or sgd (momentum 0.9)", &optimizer);
     args.option("lr", 0, "RATE", "learning rate", &options.learning_rate);
     args.option("seed", 0, "S", "seed of the point sampling", &options.seed);
+    optim::ObjectiveWeights& w = options.objective.weights;
+    args.option("edge-weight", 0, "W", "weight of the edge-length term (alpha)", &w.edge);
+    args.option("laplacian-weight", 0, "W", "weight of the Laplacian term (beta)", &w.laplacian);
+    args.option("normal-weight", 0, "W", "weight of the normal term (gamma)", &w.normal);
+    args.option("consistency-weight", 0, "W", "weight of the normal-consistency regulariser", &w.normal_consistency);
     args.flag("interpolate", "fit the slice-interpolated initial surface instead of plain marching cubes", &interpolate);
     args.option("output", 'o', "OUT", "surface file for a single organ (.stl, .obj, .ply, .off, .vtk)", &output);
     args.option("out-dir", 0, "DIR", "directory for one NAME.stl per organ", &out_dir);

@@ -9,6 +9,7 @@
 
 #include "common/error.h"
 #include "common/rng.h"
+#include "geometry/icosphere.h"
 #include "geometry/sampling.h"
 
 using namespace pm;
@@ -16,49 +17,6 @@ using namespace pm::geo;
 
 namespace {
 
-// Unit icosphere: the icosahedron's 20 faces (vertex triples at mutual distance 2, oriented
-// outward), subdivided `levels` times with vertices projected back onto the sphere.
-Mesh icosphere(int levels) {
-  const double p = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<Eigen::Vector3d> v;
-  for (double a : {-1.0, 1.0})
-    for (double b : {-p, p}) {
-      v.emplace_back(0, a, b);
-      v.emplace_back(a, b, 0);
-      v.emplace_back(b, 0, a);
-    }
-  std::vector<std::array<int, 3>> faces;
-  for (int i = 0; i < 12; ++i)
-    for (int j = i + 1; j < 12; ++j)
-      for (int k = j + 1; k < 12; ++k)
-        if (std::abs((v[i] - v[j]).norm() - 2) < 1e-9 && std::abs((v[j] - v[k]).norm() - 2) < 1e-9 && std::abs((v[k] - v[i]).norm() - 2) < 1e-9) {
-          const bool outward = (v[j] - v[i]).cross(v[k] - v[i]).dot(v[i]) > 0;
-          faces.push_back(outward ? std::array<int, 3>{i, j, k} : std::array<int, 3>{i, k, j});
-        }
-  for (auto& x : v) x.normalize();
-  for (int l = 0; l < levels; ++l) {
-    std::map<std::pair<int, int>, int> mid;
-    auto midpoint = [&](int a, int b) {
-      const auto key = std::minmax(a, b);
-      if (auto it = mid.find(key); it != mid.end()) return it->second;
-      v.push_back((v[a] + v[b]).normalized());
-      return mid[key] = static_cast<int>(v.size()) - 1;
-    };
-    std::vector<std::array<int, 3>> fine;
-    for (auto [a, b, c] : faces) {
-      const int ab = midpoint(a, b), bc = midpoint(b, c), ca = midpoint(c, a);
-      fine.insert(fine.end(), {{a, ab, ca}, {ab, b, bc}, {ca, bc, c}, {ab, bc, ca}});
-    }
-    faces = fine;
-  }
-  Mesh m;
-  m.V.resize(static_cast<Eigen::Index>(v.size()), 3);
-  for (std::size_t i = 0; i < v.size(); ++i) m.V.row(static_cast<Eigen::Index>(i)) = v[i];
-  m.F.resize(static_cast<Eigen::Index>(faces.size()), 3);
-  for (std::size_t f = 0; f < faces.size(); ++f)
-    for (int c = 0; c < 3; ++c) m.F(static_cast<Eigen::Index>(f), c) = faces[f][c];
-  return m;
-}
 
 double face_area(const MatX3d& V, const MatX3i& F, Eigen::Index f) {
   const Eigen::Vector3d a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));

@@ -15,6 +15,7 @@
 #include "common/rng.h"
 #include "geometry/icosphere.h"
 #include "geometry/mesh_repair.h"
+#include "geometry/io/mesh_io.h"
 #include "geometry/self_intersection.h"
 
 using namespace pm::geo;
@@ -22,30 +23,6 @@ using Vec3 = Eigen::Vector3d;
 
 namespace {
 
-// Minimal binary STL reader for test data only (the project's mesh I/O lives elsewhere):
-// triangle soup, welded exactly (float coordinates repeat bit for bit).
-Mesh read_binary_stl_welded(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  REQUIRE(in.good());
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  REQUIRE(bytes.size() >= 84);
-  std::uint32_t n = 0;
-  std::memcpy(&n, bytes.data() + 80, 4);
-  REQUIRE(bytes.size() >= 84 + 50 * static_cast<size_t>(n));
-  Mesh soup;
-  soup.V.resize(3 * n, 3);
-  soup.F.resize(n, 3);
-  for (std::uint32_t t = 0; t < n; ++t) {
-    const char* rec = bytes.data() + 84 + 50 * static_cast<size_t>(t) + 12;  // skip the normal
-    for (int k = 0; k < 3; ++k) {
-      float p[3];
-      std::memcpy(p, rec + 12 * k, 12);
-      soup.V.row(3 * t + k) << p[0], p[1], p[2];
-      soup.F(t, k) = static_cast<int>(3 * t + k);
-    }
-  }
-  return weld_vertices(soup, {1e-7}).mesh;
-}
 
 std::vector<std::array<int, 2>> naive_self_intersections(const Mesh& m) {
   std::vector<std::array<int, 2>> out;
@@ -208,7 +185,7 @@ TEST_CASE("self_intersections: the real organ meshes are clean") {
   for (const char* name :
        {"hra_male_bladder.stl", "hra_female_uterus.stl", "hra_male_rectum.stl"}) {
     const Mesh m =
-        read_binary_stl_welded(std::string(PELVIMESH_SHARED_DATA_DIR) + "/real/meshes/" + name);
+        read_mesh(std::string(PELVIMESH_SHARED_DATA_DIR) + "/real/meshes/" + name);
     INFO(name);
     CHECK(m.F.rows() > 1000);
     CHECK(self_intersections(m).empty());
