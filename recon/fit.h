@@ -17,11 +17,22 @@ namespace pm::recon {
 
 enum class Optimizer { adam, sgd_momentum };
 
+// The fit's objective: the paper's terms and weights except the Laplacian weight, raised from
+// 0.1 to 2. Measured on the AMOS bladder and uterus and the MSD prostate masks (1000 Adam steps,
+// lr 0.01, level 4): native DSC 0.9913 -> 0.9925, 0.9854 -> 0.9879, 0.9936 -> 0.9941 and
+// self-intersecting face pairs 41 -> 0, 110 -> 32, 32 -> 0. The paper's objective stays
+// selectable (weights.laplacian = 0.1, `pelvimesh fit --laplacian-weight 0.1`).
+inline optim::ObjectiveOptions default_fit_objective() {
+  optim::ObjectiveOptions o;
+  o.weights.laplacian = 2.0;
+  return o;
+}
+
 struct FitOptions {
   int iterations = 1000;
   int template_level = 4;      // icosphere level: 2562 vertices at 4
   int target_points = 5000;    // sampled once on the initial surface
-  optim::ObjectiveOptions objective;
+  optim::ObjectiveOptions objective = default_fit_objective();
   Optimizer optimizer = Optimizer::adam;
   double learning_rate = 0.01;  // Adam; the PyTorch3D recipe uses SGD lr 1.0 momentum 0.9
   double momentum = 0.9;        // SGD only

@@ -54,7 +54,7 @@ int run_fit(int argc, char** argv) {
     args.option("seed", 0, "S", "seed of the point sampling", &options.seed);
     optim::ObjectiveWeights& w = options.objective.weights;
     args.option("edge-weight", 0, "W", "weight of the edge-length term (alpha)", &w.edge);
-    args.option("laplacian-weight", 0, "W", "weight of the Laplacian term (beta)", &w.laplacian);
+    args.option("laplacian-weight", 0, "W", "weight of the Laplacian term (beta; the paper uses 0.1)", &w.laplacian);
     args.option("normal-weight", 0, "W", "weight of the normal term (gamma)", &w.normal);
     args.option("consistency-weight", 0, "W", "weight of the normal-consistency regulariser", &w.normal_consistency);
     args.flag("interpolate", "fit the slice-interpolated initial surface instead of plain marching cubes", &interpolate);
