@@ -12,6 +12,7 @@
 #include "geometry/smoothing.h"
 #include "recon/cli/args.h"
 #include "recon/cli/outputs.h"
+#include "recon/fit.h"
 #include "recon/initial_surface.h"
 #include "recon/organ_summary.h"
 
@@ -24,9 +25,9 @@ int run_demo(int argc, char** argv) {
     bool force = false;
     ArgParser args("demo",
                    "Runs the main job on embedded defaults: reads the bundled bladder mask (AMOS22 case 13,\n"
-                   "CC BY 4.0), extracts its surface with marching cubes, with Taubin smoothing, and with\n"
-                   "shape-based slice interpolation, checks each surface and writes them as STL with a JSON\n"
-                   "summary.");
+                   "CC BY 4.0), extracts its surface with marching cubes, with Taubin smoothing, with\n"
+                   "shape-based slice interpolation, and reconstructs it by the cold-start template fit; checks\n"
+                   "each surface and writes them as STL with a JSON summary.");
     args.option("input", 0, "MASK", "another mask to use instead of the bundled one", &input);
     args.option("out-dir", 0, "DIR", "where the outputs go", &out_dir);
     args.flag("force", "replace outputs of an earlier run", &force);
@@ -37,11 +38,13 @@ int run_demo(int argc, char** argv) {
       const char* name;
       recon::SurfaceMethod method;
       geo::Smoother smoother;
+      bool fit;  // deform the template onto the initial surface
     };
     const Variant variants[] = {
-        {"marching_cubes", recon::SurfaceMethod::marching_cubes, geo::Smoother::none},
-        {"marching_cubes_taubin", recon::SurfaceMethod::marching_cubes, geo::Smoother::taubin},
-        {"slice_interpolation", recon::SurfaceMethod::slice_interpolation, geo::Smoother::none},
+        {"marching_cubes", recon::SurfaceMethod::marching_cubes, geo::Smoother::none, false},
+        {"marching_cubes_taubin", recon::SurfaceMethod::marching_cubes, geo::Smoother::taubin, false},
+        {"slice_interpolation", recon::SurfaceMethod::slice_interpolation, geo::Smoother::none, false},
+        {"template_fit", recon::SurfaceMethod::marching_cubes, geo::Smoother::none, true},
     };
     std::vector<std::string> outputs;
     for (const auto& v : variants) outputs.push_back((fs::path(out_dir) / (std::string(v.name) + ".stl")).string());
@@ -66,7 +69,8 @@ int run_demo(int argc, char** argv) {
       recon::InitialSurfaceOptions options;
       options.method = variants[k].method;
       const recon::InitialSurface initial = recon::initial_surface(labels, {stats[0].label}, input, options);
-      const geo::Mesh mesh = geo::smooth(initial.mesh, variants[k].smoother);
+      const geo::Mesh mesh = variants[k].fit ? recon::fit_template(initial.mesh, {}, &initial.mask).mesh
+                                             : geo::smooth(initial.mesh, variants[k].smoother);
       const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       const recon::SurfaceFacts facts = recon::surface_facts(mesh, initial.mask);
       geo::write_mesh(outputs[k], mesh);
@@ -79,7 +83,7 @@ int run_demo(int argc, char** argv) {
     }
     summary["surfaces"] = results;
     write_json(summary_path, summary);
-    std::cout << "\n  wrote " << out_dir << "/{marching_cubes,marching_cubes_taubin,slice_interpolation}.stl and "
+    std::cout << "\n  wrote " << out_dir << "/{marching_cubes,marching_cubes_taubin,slice_interpolation,template_fit}.stl and "
               << summary_path << "\n";
     return 0;
   });
