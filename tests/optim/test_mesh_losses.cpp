@@ -8,6 +8,8 @@
 
 
 #include "common/error.h"
+#include "geometry/metrics.h"
+#include "geometry/point_grid.h"
 #include "optim/losses/mesh_losses.h"
 #include "tests/support/gradcheck.h"
 
@@ -134,4 +136,16 @@ TEST_CASE("surface points and chamfer: values against loops, gradients through t
     return optim::chamfer_loss(optim::surface_points(in[0], s, face, bary), in[1], p_to_q, q_to_p);
   }, {o.V, Q});
   CHECK_THROWS_AS(optim::chamfer_loss(tape.constant(Md(0, 3)), tape.constant(Q), {}, q_to_p), ad::ShapeError);
+}
+
+TEST_CASE("the chamfer loss with exact nearest neighbours equals the CD metric on the same point sets") {
+  Rng rng(74);
+  const Md P = random_matrix(400, 3, rng), Q = random_matrix(300, 3, rng);
+  std::vector<int> p_to_q, q_to_p;
+  std::vector<double> squared;
+  geo::PointGrid<double>(Q).nearest_all(P, p_to_q, squared);
+  geo::PointGrid<double>(P).nearest_all(Q, q_to_p, squared);
+  ad::Tape<double> tape;
+  const double loss = optim::chamfer_loss(tape.constant(P), tape.constant(Q), p_to_q, q_to_p).item();
+  CHECK(loss == doctest::Approx(geo::chamfer_distance(P, Q)).epsilon(1e-12));
 }

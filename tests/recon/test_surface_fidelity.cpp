@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "geometry/io/mesh_io.h"
+#include "geometry/io/nifti.h"
 #include "geometry/metrics.h"
 #include "geometry/smoothing.h"
 #include "recon/initial_surface.h"
@@ -44,5 +45,28 @@ TEST_CASE("real meshes as sagittal MRI masks: surfaces overlay the truth and re-
           CHECK(d.mean_symmetric < mc_distance);  // interpolation removes terraces
         }
       }
+  }
+}
+
+TEST_CASE("AMOS and MSD masks: closed genus-0 outward surfaces whose volumes match the labels") {
+  struct Case {
+    std::string file;
+    int label;
+  };
+  for (const Case& c : {Case{"real/masks/amos_0013_ct_labels.nii.gz", 14}, Case{"real/masks/amos_0013_ct_labels.nii.gz", 15},
+                        Case{"real/masks/msd_prostate_mri_whole.nii.gz", 1}}) {
+    CAPTURE(c.file);
+    CAPTURE(c.label);
+    const geo::LabelMap labels = geo::read_label_map(test::shared_data(c.file));
+    const recon::InitialSurface initial = recon::initial_surface(labels, {c.label}, c.file);
+    const recon::SurfaceFacts facts = recon::surface_facts(initial.mesh, initial.mask);
+    INFO(facts.report.summary());
+    CHECK(facts.report.fe_ready());
+    CHECK(facts.report.genus == 0);
+    CHECK(facts.report.outward);
+    // Marching cubes cuts the corners of the voxel staircase: a little less than the voxel volume.
+    CHECK(facts.volume_ml == doctest::Approx(facts.mask_volume_ml).epsilon(0.03));
+    CHECK(facts.volume_ml <= facts.mask_volume_ml);
+    CHECK(facts.native_dsc > 0.99);
   }
 }
