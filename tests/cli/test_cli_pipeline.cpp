@@ -1,6 +1,8 @@
 // info, surface and fit as a user runs them: outputs, JSON, one-line errors, nothing left behind.
 #include <doctest/doctest.h>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <filesystem>
 
@@ -13,7 +15,7 @@ namespace {
 
 struct Dir {
   fs::path path;
-  Dir() : path(fs::temp_directory_path() / "pelvimesh_test_cli_pipeline") {
+  Dir() : path(fs::temp_directory_path() / ("pelvimesh_test_cli_pipeline_" + std::to_string(::getpid()))) {
     fs::remove_all(path);
     fs::create_directories(path);
   }

@@ -1,5 +1,7 @@
 #include <doctest/doctest.h>
 
+#include <unistd.h>
+
 #include <filesystem>
 
 #include "common/error.h"
@@ -32,7 +34,7 @@ TEST_CASE("gzip round trip, truncation and corruption are reported with the file
 
 TEST_CASE("atomic writes leave no temporary files and can refuse to overwrite") {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / "pelvimesh_test_file_io";
+  const fs::path dir = fs::temp_directory_path() / ("pelvimesh_test_file_io_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   const std::string path = (dir / "out.txt").string();

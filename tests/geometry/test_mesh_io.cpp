@@ -1,5 +1,7 @@
 #include <doctest/doctest.h>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -21,7 +23,7 @@ namespace {
 namespace fs = std::filesystem;
 
 std::string temp_path(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / "pelvimesh_test_mesh_io";
+  const fs::path dir = fs::temp_directory_path() / ("pelvimesh_test_mesh_io_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   return (dir / name).string();
 }

@@ -1,5 +1,7 @@
 #include <doctest/doctest.h>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cstring>
 #include <filesystem>
@@ -20,7 +22,7 @@ namespace fs = std::filesystem;
 namespace {
 
 std::string temp_path(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / "pelvimesh_test_nifti";
+  const fs::path dir = fs::temp_directory_path() / ("pelvimesh_test_nifti_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   return (dir / name).string();
 }
