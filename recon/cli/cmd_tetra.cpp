@@ -1,0 +1,92 @@
+// pelvimesh tetra: closed organ surfaces -> one tetrahedral FE model (Gmsh, METHOD.md §6), with
+// the element quality of paper Table 3 (SICN, SIGE, gamma).
+#include <chrono>
+#include <filesystem>
+#include <iostream>
+
+#include "geometry/io/mesh_io.h"
+#include "recon/cli/args.h"
+#include "recon/cli/outputs.h"
+#include "recon/tetra/tet_io.h"
+#include "recon/tetra/tet_mesh.h"
+#include "recon/tetra/tet_quality.h"
+
+namespace pm::cli {
+
+namespace {
+
+tetra::TetAlgorithm parse_algorithm(const std::string& s) {
+  if (s == "delaunay") return tetra::TetAlgorithm::delaunay;
+  if (s == "hxt") return tetra::TetAlgorithm::hxt;
+  throw UsageError("--algorithm: expected delaunay or hxt, got '" + s + "'");
+}
+
+tetra::MshVersion parse_msh_version(const std::string& s) {
+  if (s == "4.1") return tetra::MshVersion::v41;
+  if (s == "2.2") return tetra::MshVersion::v22;
+  throw UsageError("--msh-version: expected 4.1 or 2.2, got '" + s + "'");
+}
+
+}  // namespace
+
+int run_tetra(int argc, char** argv) {
+  return run_guarded("tetra", [&] {
+    std::vector<std::string> inputs;
+    std::string output, quality_path, algorithm = "delaunay", msh_version = "4.1";
+    double size = 0.0;
+    bool force = false, verbose = false;
+    ArgParser args("tetra",
+                   "Fills one or several closed organ surfaces (world mm) with tetrahedra (Gmsh Delaunay or HXT\n"
+                   "3D, default optimiser), one named volume per surface (named after the file), after checking\n"
+                   "each surface (closed, manifold, outward, no self-intersection) and that they do not intersect\n"
+                   "each other. Reports SICN, SIGE and gamma (lowest element, mean of the 10 worst).");
+    args.positional("SURFACE", "closed surface (.stl, .obj, .ply, .off, .vtk)", &inputs, 1, -1);
+    args.option("output", 'o', "MODEL", "tetrahedral model (.msh, .vtk legacy, .inp Abaqus)", &output);
+    args.option("size", 0, "MM", "target element size in mm (0: from the surface triangles)", &size);
+    args.option("algorithm", 0, "NAME", "delaunay or hxt", &algorithm);
+    args.option("msh-version", 0, "V", "4.1 or 2.2 (for .msh output)", &msh_version);
+    args.option("quality", 0, "FILE", "write the element quality report as JSON", &quality_path);
+    args.flag("verbose", "show Gmsh's own console output", &verbose);
+    args.flag("force", "replace existing output files", &force);
+    if (!args.parse(argc, argv, 2)) return 0;
+    if (output.empty()) throw UsageError("missing -o MODEL");
+    if (!(size >= 0.0)) throw UsageError("--size: must be >= 0");
+    tetra::TetraOptions options;
+    options.algorithm = parse_algorithm(algorithm);
+    options.element_size = size;
+    options.verbose = verbose;
+    tetra::TetWriteOptions write_options;
+    write_options.msh_version = parse_msh_version(msh_version);
+    check_output(output, inputs, force);
+    if (!quality_path.empty()) check_output(quality_path, inputs, force);
+
+    std::vector<geo::Mesh> surfaces;
+    for (const auto& path : inputs) {
+      surfaces.push_back(geo::read_mesh(path));
+      options.names.push_back(std::filesystem::path(path).stem().string());
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    const tetra::TetMesh mesh = tetra::tetrahedralize(surfaces, options);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const tetra::QualityReport report = tetra::quality_report(mesh);
+    tetra::write_tet_mesh(output, mesh, write_options);
+    std::cout << output << ": " << report.num_nodes << " nodes, " << report.num_tets << " tets, "
+              << surfaces.size() << " volume(s) in " << seconds << " s | SICN min " << report.sicn.min
+              << ", mean of 10 worst " << report.sicn.mean_worst10 << " | SIGE min " << report.sige.min
+              << " | gamma min " << report.gamma.min << " | " << report.inverted << " inverted\n";
+    if (!quality_path.empty()) {
+      Json j = tetra::to_json(report);
+      Json in = Json::array();
+      for (const auto& p : inputs) in.push_back(p);
+      j["inputs"] = in;
+      j["output"] = output;
+      j["algorithm"] = algorithm;
+      j["size_mm"] = size;
+      j["seconds"] = seconds;
+      write_json(quality_path, j);
+    }
+    return 0;
+  });
+}
+
+}  // namespace pm::cli

@@ -1,0 +1,39 @@
+// The one place that talks to Gmsh (Debian libgmsh-dev 4.8.4, C++ API).
+//
+// Gmsh is a process-wide singleton and not thread-safe: it is initialised once per process (on
+// first use, never finalised before exit) and every call below holds one process-wide mutex for
+// its whole duration, working in a fresh model that it removes afterwards. Console output is off
+// unless `verbose`; Gmsh's messages are collected with its logger instead. Every Gmsh error
+// (thrown as std::string by the API) becomes pm::InputError("gmsh: <what>: <reason>").
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "geometry/mesh.h"
+#include "recon/tetra/tet_mesh.h"
+
+namespace pm::tetra {
+
+struct GmshMeshOptions {
+  double element_size = 0.0;  // Mesh.MeshSizeMax when > 0
+  int algorithm_3d = 1;       // Mesh.Algorithm3D: 1 Delaunay, 10 HXT
+  bool verbose = false;
+};
+
+// Meshes the volume inside each closed surface (each its own discrete surface, surface loop and
+// volume, in order), Delaunay/HXT 3D plus Gmsh's default optimiser. The surfaces must already be
+// valid (tet_mesh.h checks them). Returns V, T (positively oriented) and region; not region_names.
+TetMesh gmsh_mesh_volumes(const std::vector<geo::Mesh>& surfaces, const GmshMeshOptions& options);
+
+// Writes `mesh` as a Gmsh .msh file (version 41 -> 4.1, 22 -> 2.2; InputError otherwise): one
+// discrete volume and one named physical volume per region. Atomic: written next to `path`, then
+// renamed.
+void gmsh_write_msh(const TetMesh& mesh, const std::string& path, int version, bool verbose = false);
+
+// Gmsh's own per-element quality of `mesh` (one value per tet, in order), by writing its
+// Print.PostSICN / PostSIGE / PostGamma .pos output to a temporary file and parsing it. For tests
+// (the reference of tet_quality.h). `measure`: "SICN", "SIGE" or "Gamma".
+std::vector<double> gmsh_reference_quality(const TetMesh& mesh, const std::string& measure);
+
+}  // namespace pm::tetra

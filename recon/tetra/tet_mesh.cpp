@@ -1,0 +1,100 @@
+// Checks before Gmsh, then Gmsh: see tet_mesh.h.
+#include "recon/tetra/tet_mesh.h"
+
+#include <algorithm>
+#include <sstream>
+
+#include "common/error.h"
+#include "geometry/mesh_checks.h"
+#include "geometry/self_intersection.h"
+#include "recon/tetra/gmsh_session.h"
+
+namespace pm::tetra {
+
+namespace {
+
+constexpr std::size_t kListedPairs = 8;
+
+std::string list_pairs(const std::vector<std::array<int, 2>>& pairs, const char* sep) {
+  std::ostringstream s;
+  for (std::size_t i = 0; i < std::min(pairs.size(), kListedPairs); ++i)
+    s << (i ? ", " : "") << pairs[i][0] << sep << pairs[i][1];
+  if (pairs.size() > kListedPairs) s << ", ... (" << pairs.size() << " pairs)";
+  return s.str();
+}
+
+std::string surface_name(const std::vector<std::string>& names, std::size_t s) {
+  return s < names.size() ? names[s] : "surface " + std::to_string(s + 1);
+}
+
+// Pairs (f of surface a, g of surface b) that intersect, a < b: the self-intersections of the
+// concatenated mesh that straddle the two (no shared vertices, so plain triangle tests).
+std::vector<std::array<int, 2>> cross_intersections(const geo::Mesh& a, const geo::Mesh& b) {
+  const Eigen::Vector3d lo_a = a.V.colwise().minCoeff(), hi_a = a.V.colwise().maxCoeff();
+  const Eigen::Vector3d lo_b = b.V.colwise().minCoeff(), hi_b = b.V.colwise().maxCoeff();
+  if ((lo_a.array() > hi_b.array()).any() || (lo_b.array() > hi_a.array()).any()) return {};
+  geo::Mesh both;
+  both.V.resize(a.V.rows() + b.V.rows(), 3);
+  both.V << a.V, b.V;
+  both.F.resize(a.F.rows() + b.F.rows(), 3);
+  both.F << a.F, (b.F.array() + static_cast<int>(a.V.rows())).matrix();
+  std::vector<std::array<int, 2>> out;
+  const int fa = static_cast<int>(a.F.rows());
+  for (const auto& p : geo::self_intersections(both))
+    if (p[0] < fa && p[1] >= fa) out.push_back({p[0], p[1] - fa});
+  return out;
+}
+
+}  // namespace
+
+void check_surfaces_for_meshing(const std::vector<geo::Mesh>& surfaces, const std::vector<std::string>& names) {
+  if (surfaces.empty()) throw InputError("tetrahedralize: no surface given");
+  for (std::size_t s = 0; s < surfaces.size(); ++s) {
+    const std::string who = surface_name(names, s);
+    if (surfaces[s].F.rows() < 4) throw InputError(who + ": fewer than 4 triangles, not a closed surface");
+    const geo::MeshReport r = geo::check_mesh(surfaces[s]);
+    if (!r.self_intersections.empty())
+      throw InputError(who + ": self-intersecting surface, triangles " + list_pairs(r.self_intersections, " x "));
+    if (r.boundary_edges > 0)
+      throw InputError(who + ": not closed (" + std::to_string(r.boundary_edges) + " boundary edges)");
+    if (r.non_manifold_edges > 0 || r.non_manifold_vertices > 0)
+      throw InputError(who + ": not manifold (" + std::to_string(r.non_manifold_edges) + " edges, " +
+                       std::to_string(r.non_manifold_vertices) + " vertices)");
+    if (r.degenerate_faces > 0 || r.duplicate_faces > 0) {
+      const auto bad = geo::degenerate_faces(surfaces[s], geo::MeshCheckOptions{}.degenerate_relative_area);
+      std::ostringstream ids;
+      for (std::size_t i = 0; i < std::min<std::size_t>(bad.size(), kListedPairs); ++i) ids << (i ? ", " : "") << bad[i];
+      throw InputError(who + ": " + std::to_string(r.degenerate_faces) + " degenerate and " +
+                       std::to_string(r.duplicate_faces) + " duplicate triangles" +
+                       (bad.empty() ? std::string() : " (degenerate: " + ids.str() + ")"));
+    }
+    if (r.components != 1) throw InputError(who + ": " + std::to_string(r.components) + " components, expected 1");
+    if (!r.consistently_oriented) throw InputError(who + ": triangles not consistently oriented");
+    if (!r.outward) throw InputError(who + ": normals point inward (negative volume)");
+  }
+  for (std::size_t a = 0; a < surfaces.size(); ++a)
+    for (std::size_t b = a + 1; b < surfaces.size(); ++b) {
+      const auto pairs = cross_intersections(surfaces[a], surfaces[b]);
+      if (!pairs.empty())
+        throw InputError(surface_name(names, a) + " and " + surface_name(names, b) +
+                         " intersect, triangles (" + surface_name(names, a) + " x " + surface_name(names, b) +
+                         ") " + list_pairs(pairs, " x "));
+    }
+}
+
+TetMesh tetrahedralize(const std::vector<geo::Mesh>& surfaces, const TetraOptions& options) {
+  if (!options.names.empty() && options.names.size() != surfaces.size())
+    throw InputError("tetrahedralize: " + std::to_string(options.names.size()) + " names for " +
+                     std::to_string(surfaces.size()) + " surfaces");
+  check_surfaces_for_meshing(surfaces, options.names);
+  GmshMeshOptions g;
+  g.element_size = options.element_size;
+  g.algorithm_3d = static_cast<int>(options.algorithm);
+  g.verbose = options.verbose;
+  TetMesh mesh = gmsh_mesh_volumes(surfaces, g);
+  for (std::size_t s = 0; s < surfaces.size(); ++s)
+    mesh.region_names.push_back(s < options.names.size() ? options.names[s] : "organ_" + std::to_string(s + 1));
+  return mesh;
+}
+
+}  // namespace pm::tetra

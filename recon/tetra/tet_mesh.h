@@ -1,0 +1,46 @@
+// Tetrahedral meshing of one or several closed organ surfaces with Gmsh (METHOD.md §6).
+//
+//   TetMesh::V  #V x 3 node positions (world mm, same frame as the input surfaces).
+//   TetMesh::T  #T x 4 node indices into V, positively oriented: det[p2-p1, p3-p1, p4-p1] > 0.
+//   TetMesh::region  #T, index of the input surface whose volume holds the tet (0-based).
+//   TetMesh::region_names  one name per input surface (physical volume names in outputs).
+//
+// tetrahedralize checks every surface first (geo::check_mesh: closed, manifold, one component,
+// outward, no degenerate face, no self-intersection) and that no two surfaces intersect each other,
+// and throws InputError naming the surface and the offending triangle ids (instead of Gmsh's
+// "Invalid boundary mesh"). The surface triangles are kept as the boundary of each volume; each
+// surface becomes its own volume and physical group. Gmsh failures are InputError (gmsh_session.h).
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "geometry/mesh.h"
+
+namespace pm::tetra {
+
+using MatX4i = Eigen::Matrix<int, Eigen::Dynamic, 4, Eigen::RowMajor>;
+
+struct TetMesh {
+  geo::MatX3d V;
+  MatX4i T;
+  std::vector<int> region;
+  std::vector<std::string> region_names;
+};
+
+enum class TetAlgorithm { delaunay = 1, hxt = 10 };
+
+struct TetraOptions {
+  double element_size = 0.0;  // target edge length (mm); 0: from the surface triangles
+  TetAlgorithm algorithm = TetAlgorithm::delaunay;
+  std::vector<std::string> names;  // one per surface; empty: "organ_1", "organ_2", ...
+  bool verbose = false;             // Gmsh console output on stdout
+};
+
+TetMesh tetrahedralize(const std::vector<geo::Mesh>& surfaces, const TetraOptions& options = {});
+
+// Checks done by tetrahedralize before Gmsh; throws InputError on the first failure.
+void check_surfaces_for_meshing(const std::vector<geo::Mesh>& surfaces, const std::vector<std::string>& names);
+
+}  // namespace pm::tetra

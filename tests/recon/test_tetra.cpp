@@ -1,0 +1,267 @@
+#include <doctest/doctest.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <chrono>
+#include <functional>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "common/error.h"
+#include "geometry/icosphere.h"
+#include "geometry/io/mesh_io.h"
+#include "recon/tetra/gmsh_session.h"
+#include "recon/tetra/tet_io.h"
+#include "recon/tetra/tet_mesh.h"
+#include "recon/tetra/tet_quality.h"
+
+using namespace pm;
+using namespace pm::tetra;
+
+namespace {
+
+geo::Mesh sphere(int level, double radius, const Eigen::Vector3d& centre) {
+  geo::Mesh m = geo::icosphere(level);
+  m.V *= radius;
+  m.V.rowwise() += centre.transpose();
+  return m;
+}
+
+const Eigen::Vector3d kRegular[4] = {{0, 0, 0}, {1, 0, 0}, {0.5, std::sqrt(3.0) / 2, 0},
+                                     {0.5, std::sqrt(3.0) / 6, std::sqrt(2.0 / 3.0)}};
+
+double tet_volume_sum(const TetMesh& m) {
+  double v = 0;
+  for (Eigen::Index t = 0; t < m.T.rows(); ++t) {
+    Eigen::Matrix3d J;
+    for (int k = 0; k < 3; ++k) J.col(k) = (m.V.row(m.T(t, k + 1)) - m.V.row(m.T(t, 0))).transpose();
+    v += J.determinant() / 6;
+  }
+  return v;
+}
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST_CASE("tet quality: regular tet is 1, scaled/rotated/translated too; inverted negative; sliver near 0") {
+  const TetQuality q = tet_quality(kRegular[0], kRegular[1], kRegular[2], kRegular[3]);
+  CHECK(q.sicn == doctest::Approx(1.0).epsilon(1e-12));
+  CHECK(q.sige == doctest::Approx(1.0).epsilon(1e-12));
+  CHECK(q.gamma == doctest::Approx(1.0).epsilon(1e-12));
+
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  Eigen::Vector3d p[4];
+  for (int k = 0; k < 4; ++k) p[k] = 3.7 * R * kRegular[k] + Eigen::Vector3d(10, -4, 2);
+  const TetQuality moved = tet_quality(p[0], p[1], p[2], p[3]);
+  CHECK(std::abs(moved.sicn - 1.0) < 1e-12);
+  CHECK(std::abs(moved.sige - 1.0) < 1e-12);
+  CHECK(std::abs(moved.gamma - 1.0) < 1e-12);
+  // Any vertex first: the measures do not depend on which vertex is p1 (even permutation).
+  const TetQuality cyc = tet_quality(p[1], p[2], p[0], p[3]);
+  CHECK(std::abs(cyc.sicn - 1.0) < 1e-12);
+
+  const TetQuality inverted = tet_quality(kRegular[0], kRegular[2], kRegular[1], kRegular[3]);
+  CHECK(inverted.sicn == doctest::Approx(-1.0).epsilon(1e-12));
+  CHECK(inverted.sige < 0.0);
+
+  // Sliver: four nearly coplanar points forming a square.
+  const TetQuality sliver = tet_quality({0, 0, 0}, {1, 0, 0}, {1, 1, 1e-4}, {0, 1, 0});
+  CHECK(std::abs(sliver.sicn) < 1e-3);
+  CHECK(std::abs(sliver.sige) < 1e-3);
+  CHECK(std::abs(sliver.gamma) < 1e-3);
+  // Flat tet: all zero.
+  const TetQuality flat = tet_quality({0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0});
+  CHECK(flat.sicn == 0.0);
+  CHECK(flat.gamma == 0.0);
+
+  // A moderately distorted tet lies strictly between 0 and 1.
+  const TetQuality mid = tet_quality({0, 0, 0}, {2, 0, 0}, {0, 1, 0}, {0, 0, 0.5});
+  CHECK(mid.sicn > 0.0);
+  CHECK(mid.sicn < 1.0);
+  CHECK(mid.gamma > 0.0);
+  CHECK(mid.gamma < 1.0);
+}
+
+TEST_CASE("quality stats: min, mean of the 10 worst, histogram") {
+  std::vector<double> v;
+  for (int i = 0; i < 20; ++i) v.push_back(1.0 - 0.05 * i);  // 1.0 .. 0.05
+  const QualityStats s = quality_stats(v);
+  CHECK(s.min == doctest::Approx(0.05));
+  CHECK(s.argmin == 19);
+  double worst = 0;
+  for (int i = 10; i < 20; ++i) worst += v[i];
+  CHECK(s.mean_worst10 == doctest::Approx(worst / 10));
+  int total = 0;
+  for (int c : s.histogram) total += c;
+  CHECK(total == 20);
+  CHECK(s.histogram[0] + s.histogram[1] + s.histogram[2] + s.histogram[3] + s.histogram[4] == 0);
+}
+
+TEST_CASE("tetrahedralize: sphere fills its volume, no inverted tets, matches Gmsh's own SICN/SIGE/gamma") {
+  const geo::Mesh s = sphere(3, 10.0, {1, 2, 3});
+  const TetMesh m = tetrahedralize({s});
+  REQUIRE(m.T.rows() > 100);
+  CHECK(m.region.size() == static_cast<std::size_t>(m.T.rows()));
+  CHECK(m.region_names == std::vector<std::string>{"organ_1"});
+  const QualityReport r = quality_report(m);
+  CHECK(r.inverted == 0);
+  CHECK(r.sicn.min > 0.0);
+  // Volume of the polyhedron: signed surface volume.
+  double surface_volume = 0;
+  for (Eigen::Index f = 0; f < s.F.rows(); ++f)
+    surface_volume += s.V.row(s.F(f, 0)).dot(s.V.row(s.F(f, 1)).cross(s.V.row(s.F(f, 2)))) / 6;
+  CHECK(tet_volume_sum(m) == doctest::Approx(surface_volume).epsilon(1e-9));
+
+  const std::vector<TetQuality> ours = tet_qualities(m);
+  const std::vector<double> sicn = gmsh_reference_quality(m, "SICN");
+  const std::vector<double> sige = gmsh_reference_quality(m, "SIGE");
+  const std::vector<double> gamma = gmsh_reference_quality(m, "Gamma");
+  double d_sicn = 0, d_sige = 0, d_gamma = 0;
+  for (std::size_t t = 0; t < ours.size(); ++t) {
+    d_sicn = std::max(d_sicn, std::abs(ours[t].sicn - sicn[t]));
+    d_sige = std::max(d_sige, std::abs(ours[t].sige - sige[t]));
+    d_gamma = std::max(d_gamma, std::abs(ours[t].gamma - gamma[t]));
+  }
+  MESSAGE("max |ours - gmsh|: SICN " << d_sicn << " SIGE " << d_sige << " gamma " << d_gamma);
+  CHECK(d_sicn < 1e-4);
+  CHECK(d_sige < 1e-4);
+  CHECK(d_gamma < 1e-4);
+}
+
+TEST_CASE("tetrahedralize: element size and HXT") {
+  const geo::Mesh s = sphere(2, 10.0, {0, 0, 0});
+  const TetMesh coarse = tetrahedralize({s});
+  TetraOptions fine_options;
+  fine_options.element_size = 1.5;
+  const TetMesh fine = tetrahedralize({s}, fine_options);
+  CHECK(fine.T.rows() > 2 * coarse.T.rows());
+  TetraOptions hxt;
+  hxt.algorithm = TetAlgorithm::hxt;
+  const TetMesh h = tetrahedralize({s}, hxt);
+  CHECK(h.T.rows() > 0);
+  CHECK(quality_report(h).inverted == 0);
+  CHECK(tet_volume_sum(h) == doctest::Approx(tet_volume_sum(coarse)).epsilon(1e-9));
+}
+
+TEST_CASE("tetrahedralize: a self-intersecting surface is refused before Gmsh with the triangle ids") {
+  geo::Mesh s = sphere(2, 10.0, {0, 0, 0});
+  s.V.row(0) *= -1.5;  // pushed through the sphere and out of the other side
+  const std::string msg = error_of([&] { tetrahedralize({s}); });
+  INFO(msg);
+  CHECK(msg.find("self-intersecting") != std::string::npos);
+  CHECK(msg.find(" x ") != std::string::npos);
+  CHECK(msg.find("gmsh") == std::string::npos);
+
+  geo::Mesh open = sphere(1, 1.0, {0, 0, 0});
+  open.F.conservativeResize(open.F.rows() - 1, 3);
+  CHECK(error_of([&] { tetrahedralize({open}); }).find("not closed") != std::string::npos);
+  geo::Mesh inward = sphere(1, 1.0, {0, 0, 0});
+  inward.F.col(1).swap(inward.F.col(2));
+  CHECK(error_of([&] { tetrahedralize({inward}); }).find("inward") != std::string::npos);
+  CHECK(error_of([&] { tetrahedralize({}); }).find("no surface") != std::string::npos);
+}
+
+TEST_CASE("tetrahedralize: multi-organ model, one region per surface; overlapping surfaces refused") {
+  const geo::Mesh a = sphere(2, 5.0, {0, 0, 0}), b = sphere(2, 4.0, {12, 0, 0});
+  TetraOptions options;
+  options.names = {"bladder", "rectum"};
+  const TetMesh m = tetrahedralize({a, b}, options);
+  CHECK(m.region_names == options.names);
+  int in_a = 0, in_b = 0;
+  for (Eigen::Index t = 0; t < m.T.rows(); ++t) {
+    const Eigen::Vector3d c = (m.V.row(m.T(t, 0)) + m.V.row(m.T(t, 1)) + m.V.row(m.T(t, 2)) + m.V.row(m.T(t, 3))) / 4;
+    if (m.region[t] == 0) in_a += c.norm() < 5.0;
+    else in_b += (c - Eigen::Vector3d(12, 0, 0)).norm() < 4.0;
+  }
+  const auto count0 = std::count(m.region.begin(), m.region.end(), 0);
+  CHECK(in_a == count0);
+  CHECK(in_b == m.T.rows() - count0);
+  CHECK(count0 > 0);
+  CHECK(count0 < m.T.rows());
+
+  const geo::Mesh c = sphere(2, 5.0, {7, 0, 0});
+  const std::string msg = error_of([&] { tetrahedralize({a, c}, options); });
+  INFO(msg);
+  CHECK(msg.find("bladder and rectum intersect") != std::string::npos);
+}
+
+TEST_CASE("msh output 4.1 and 2.2, atomic") {
+  const TetMesh m = tetrahedralize({sphere(1, 3.0, {0, 0, 0})}, {.element_size = 0, .algorithm = TetAlgorithm::delaunay, .names = {"bladder"}, .verbose = false});
+  const auto dir = std::filesystem::temp_directory_path() / "pelvimesh_test_tetra_msh";
+  std::filesystem::create_directories(dir);
+  for (int version : {41, 22}) {
+    const std::string path = (dir / ("m" + std::to_string(version) + ".msh")).string();
+    gmsh_write_msh(m, path, version);
+    std::ifstream in(path);
+    std::stringstream text;
+    text << in.rdbuf();
+    const std::string s = text.str();
+    CHECK(s.find(version == 41 ? "4.1" : "2.2") != std::string::npos);
+    CHECK(s.find("\"bladder\"") != std::string::npos);
+  }
+  std::size_t files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) files += e.is_regular_file();
+  CHECK(files == 2);  // no temporary left behind
+  CHECK_THROWS_AS(gmsh_write_msh(m, (dir / "x.msh").string(), 30), InputError);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("real data: HRA male bladder tetrahedralises without inverted elements") {
+  const geo::Mesh bladder = geo::read_mesh(std::string(PELVIMESH_SHARED_DATA_DIR) + "/real/meshes/hra_male_bladder.stl");
+  const auto t0 = std::chrono::steady_clock::now();
+  const TetMesh m = tetrahedralize({bladder});
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const QualityReport r = quality_report(m);
+  MESSAGE("bladder: V " << bladder.V.rows() << " F " << bladder.F.rows() << " -> " << r.num_nodes << " nodes "
+                        << r.num_tets << " tets in " << seconds << " s; SICN min " << r.sicn.min << " worst10 "
+                        << r.sicn.mean_worst10 << "; SIGE min " << r.sige.min << " worst10 " << r.sige.mean_worst10
+                        << "; gamma min " << r.gamma.min << " worst10 " << r.gamma.mean_worst10 << "; inverted "
+                        << r.inverted);
+  CHECK(r.inverted == 0);
+  CHECK(r.sicn.min > 0.0);
+}
+
+TEST_CASE("VTK and Abaqus outputs, quality JSON") {
+  TetMesh m;
+  m.V.resize(5, 3);
+  m.V << 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 1, 1, 1;
+  m.T.resize(2, 4);
+  m.T << 0, 1, 2, 3, 1, 2, 3, 4;
+  m.region = {0, 1};
+  m.region_names = {"bladder", "rectum"};
+  const std::string vtk = tet_mesh_vtk(m);
+  CHECK(vtk.find("POINTS 5 double") != std::string::npos);
+  CHECK(vtk.find("CELLS 2 10\n4 0 1 2 3\n4 1 2 3 4\n") != std::string::npos);
+  CHECK(vtk.find("CELL_TYPES 2\n10\n10\n") != std::string::npos);
+  CHECK(vtk.find("LOOKUP_TABLE default\n0\n1\n") != std::string::npos);
+  const std::string inp = tet_mesh_abaqus(m);
+  CHECK(inp.find("*NODE\n1, 0, 0, 0\n") != std::string::npos);
+  CHECK(inp.find("*ELEMENT, TYPE=C3D4, ELSET=bladder\n1, 1, 2, 3, 4\n") != std::string::npos);
+  CHECK(inp.find("*ELEMENT, TYPE=C3D4, ELSET=rectum\n2, 2, 3, 4, 5\n") != std::string::npos);
+
+  const auto dir = std::filesystem::temp_directory_path() / "pelvimesh_test_tetra_io";
+  std::filesystem::create_directories(dir);
+  write_tet_mesh((dir / "a.VTK").string(), m);
+  CHECK(std::filesystem::exists(dir / "a.VTK"));
+  CHECK_THROWS_AS(write_tet_mesh((dir / "a.stl").string(), m), InputError);
+  TetMesh bad = m;
+  bad.T(0, 0) = 7;
+  CHECK_THROWS_AS(write_tet_mesh((dir / "b.inp").string(), bad), InputError);
+  std::filesystem::remove_all(dir);
+
+  const QualityReport r = quality_report(m);
+  const std::string j = to_json(r).dump();
+  CHECK(j.find("\"inverted\"") != std::string::npos);
+  CHECK(j.find("\"mean_worst10\"") != std::string::npos);
+}
