@@ -24,20 +24,37 @@ std::mutex& gmsh_mutex() {
   return m;
 }
 
-void initialise_once() {
-  static const bool initialised = [] {
-    gmsh::initialize(0, nullptr, false);
-    gmsh::option::setNumber("General.Terminal", 0);
-    return true;
-  }();
-  (void)initialised;
+// Whether Gmsh is initialised; only read or written under gmsh_mutex().
+bool& gmsh_initialised() {
+  static bool initialised = false;
+  return initialised;
 }
 
-// The last error line in Gmsh's log, for exceptions whose text is empty or generic.
-std::string last_log_error(const std::vector<std::string>& log) {
-  for (auto it = log.rbegin(); it != log.rend(); ++it)
-    if (it->rfind("Error", 0) == 0) return *it;
-  return {};
+void initialise_once() {
+  if (gmsh_initialised()) return;
+  gmsh::initialize(0, nullptr, false);
+  gmsh::option::setNumber("General.Terminal", 0);
+  gmsh_initialised() = true;
+}
+
+// After a failed run Gmsh keeps internal state that makes the next meshing produce nothing
+// (observed with 4.8.4), so it is finalised and initialised again on next use.
+void reset_after_failure() {
+  gmsh::finalize();
+  gmsh_initialised() = false;
+}
+
+// The error lines of Gmsh's log, joined, for the reason of a failure.
+std::string logged_errors(const std::vector<std::string>& log) {
+  std::string out;
+  for (const auto& line : log) {
+    if (line.rfind("Error", 0) != 0) continue;
+    std::string text = line.substr(std::min(line.find(':') + 1, line.size()));
+    while (!text.empty() && text.front() == ' ') text.erase(text.begin());
+    if (text.empty() || text.find("----") != std::string::npos || out.find(text) != std::string::npos) continue;
+    out += (out.empty() ? "" : "; ") + text;
+  }
+  return out;
 }
 
 // Runs `body` under the mutex in a fresh model; maps Gmsh's std::string errors to InputError.
@@ -58,16 +75,17 @@ void run_in_model(const std::string& what, bool verbose, const std::function<voi
     gmsh::logger::get(log);
     gmsh::logger::stop();
     gmsh::clear();
+    reset_after_failure();
     throw;
   }
   std::vector<std::string> log;
   gmsh::logger::get(log);
   gmsh::logger::stop();
   gmsh::clear();
-  if (!failure.empty() || !last_log_error(log).empty()) {
-    std::string reason = failure;
-    const std::string logged = last_log_error(log);
-    if (!logged.empty() && logged.find(reason) == std::string::npos) reason += (reason.empty() ? "" : " (") + logged + (failure.empty() ? "" : ")");
+  const std::string logged = logged_errors(log);
+  if (!failure.empty() || !logged.empty()) {
+    reset_after_failure();
+    std::string reason = logged.empty() ? failure : logged;
     if (reason.empty()) reason = "unknown error";
     throw InputError("gmsh: " + what + ": " + reason);
   }

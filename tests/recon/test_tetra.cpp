@@ -265,3 +265,14 @@ TEST_CASE("VTK and Abaqus outputs, quality JSON") {
   CHECK(j.find("\"inverted\"") != std::string::npos);
   CHECK(j.find("\"mean_worst10\"") != std::string::npos);
 }
+
+TEST_CASE("gmsh session: Gmsh's own failure on a self-intersecting surface becomes an InputError with the reason") {
+  geo::Mesh s = sphere(2, 10.0, {0, 0, 0});
+  s.V.row(0) *= -1.5;
+  const std::string msg = error_of([&] { gmsh_mesh_volumes({s}, GmshMeshOptions{}); });
+  INFO(msg);
+  CHECK(msg.rfind("gmsh: tetrahedralize: ", 0) == 0);
+  CHECK(msg.size() > std::string("gmsh: tetrahedralize: ").size());
+  // The session is usable again afterwards.
+  CHECK(tetrahedralize({sphere(1, 2.0, {0, 0, 0})}).T.rows() > 0);
+}
