@@ -201,7 +201,7 @@ TEST_CASE("msh output 4.1 and 2.2, atomic") {
   const auto dir = std::filesystem::temp_directory_path() / "pelvimesh_test_tetra_msh";
   std::filesystem::create_directories(dir);
   for (int version : {41, 22}) {
-    const std::string path = (dir / ("m" + std::to_string(version) + ".msh")).string();
+    const std::string path = (dir / "m").string() + std::to_string(version) + ".msh";
     gmsh_write_msh(m, path, version);
     std::ifstream in(path);
     std::stringstream text;
