@@ -138,6 +138,8 @@ TetMesh gmsh_mesh_volumes(const std::vector<geo::Mesh>& surfaces, const GmshMesh
   if (options.algorithm_3d != 1 && options.algorithm_3d != 10)
     throw InputError("tetrahedralize: algorithm must be 1 (Delaunay) or 10 (HXT)");
   if (!(options.element_size >= 0.0)) throw InputError("tetrahedralize: element size must be >= 0");
+  if (!(options.optimize_threshold >= 0.0 && options.optimize_threshold <= 1.0) || options.extra_passes < 0)
+    throw InputError("tetrahedralize: optimise threshold must be in [0, 1] and extra passes >= 0");
   TetMesh out;
   run_in_model("tetrahedralize", options.verbose, [&] {
     add_surfaces(surfaces);
@@ -150,7 +152,12 @@ TetMesh gmsh_mesh_volumes(const std::vector<geo::Mesh>& surfaces, const GmshMesh
     gmsh::option::setNumber("Mesh.Algorithm3D", options.algorithm_3d);
     if (options.element_size > 0.0) gmsh::option::setNumber("Mesh.MeshSizeMax", options.element_size);
     else gmsh::option::setNumber("Mesh.MeshSizeMax", 1e22);
+    gmsh::option::setNumber("Mesh.OptimizeThreshold", options.optimize_threshold);
     gmsh::model::mesh::generate(3);
+    for (int pass = 0; pass < options.extra_passes; ++pass) {
+      gmsh::model::mesh::optimize("", false, 1);
+      gmsh::model::mesh::optimize("Relocate3D", false, 1);
+    }
 
     std::vector<std::size_t> node_tags;
     std::vector<double> coords, parametric;

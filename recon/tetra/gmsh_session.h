@@ -18,6 +18,8 @@ namespace pm::tetra {
 struct GmshMeshOptions {
   double element_size = 0.0;  // Mesh.MeshSizeMax when > 0
   int algorithm_3d = 1;       // Mesh.Algorithm3D: 1 Delaunay, 10 HXT
+  double optimize_threshold = 0.3;  // Mesh.OptimizeThreshold: tets below this gamma are optimised
+  int extra_passes = 0;             // further passes of Gmsh's default optimiser, then Relocate3D
   bool verbose = false;
 };
 

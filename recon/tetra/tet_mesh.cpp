@@ -91,6 +91,8 @@ TetMesh tetrahedralize(const std::vector<geo::Mesh>& surfaces, const TetraOption
   g.element_size = options.element_size;
   g.algorithm_3d = static_cast<int>(options.algorithm);
   g.verbose = options.verbose;
+  g.optimize_threshold = options.optimize_threshold;
+  g.extra_passes = options.extra_passes;
   TetMesh mesh = gmsh_mesh_volumes(surfaces, g);
   for (std::size_t s = 0; s < surfaces.size(); ++s)
     mesh.region_names.push_back(s < options.names.size() ? options.names[s] : "organ_" + std::to_string(s + 1));
