@@ -312,9 +312,11 @@ TEST_CASE("real data: what helps the bladder's worst elements (measured, printed
     std::iota(order.begin(), order.end(), 0);
     const std::vector<TetQuality> q = tet_qualities(m);
     std::partial_sort(order.begin(), order.begin() + 10, order.end(), [&](int a, int b) { return q[a].sicn < q[b].sicn; });
-    int on_surface = 0;
+    int on_surface = 0, worst_surface_nodes = 0;
     for (int k = 0; k < 10; ++k) on_surface += (m.T.row(order[k]).array() < bladder.V.rows()).all();
-    MESSAGE(s.name << ": " << on_surface << "/10 worst all-surface-node, " << r.num_tets << " tets, " << seconds << " s, SICN min " << r.sicn.min << " worst10 "
+    for (int k = 0; k < 4; ++k) worst_surface_nodes += m.T(order[0], k) < bladder.V.rows();
+    MESSAGE(s.name << ": " << on_surface << "/10 worst all-surface-node, worst has " << worst_surface_nodes
+                   << " surface nodes, " << r.num_tets << " tets, " << seconds << " s, SICN min " << r.sicn.min << " worst10 "
                    << r.sicn.mean_worst10 << ", gamma min " << r.gamma.min << ", inverted " << r.inverted);
     CHECK(r.inverted == 0);
     if (&s == &settings[0]) default_min = r.sicn.min;
