@@ -33,7 +33,8 @@ int run_tetra(int argc, char** argv) {
   return run_guarded("tetra", [&] {
     std::vector<std::string> inputs;
     std::string output, quality_path, algorithm = "delaunay", msh_version = "4.1";
-    double size = 0.0;
+    double size = 0.0, threshold = 0.3;
+    int passes = 0;
     bool force = false, verbose = false;
     ArgParser args("tetra",
                    "Fills one or several closed organ surfaces (world mm) with tetrahedra (Gmsh Delaunay or HXT\n"
@@ -45,16 +46,22 @@ int run_tetra(int argc, char** argv) {
     args.option("size", 0, "MM", "target element size in mm (0: from the surface triangles)", &size);
     args.option("algorithm", 0, "NAME", "delaunay or hxt", &algorithm);
     args.option("msh-version", 0, "V", "4.1 or 2.2 (for .msh output)", &msh_version);
+    args.option("optimize-threshold", 0, "Q", "Gmsh optimises tets with gamma below Q (0..1)", &threshold);
+    args.option("passes", 0, "N", "extra Gmsh optimiser + Relocate3D passes", &passes);
     args.option("quality", 0, "FILE", "write the element quality report as JSON", &quality_path);
     args.flag("verbose", "show Gmsh's own console output", &verbose);
     args.flag("force", "replace existing output files", &force);
     if (!args.parse(argc, argv, 2)) return 0;
     if (output.empty()) throw UsageError("missing -o MODEL");
     if (!(size >= 0.0)) throw UsageError("--size: must be >= 0");
+    if (!(threshold >= 0.0 && threshold <= 1.0)) throw UsageError("--optimize-threshold: must be in [0, 1]");
+    if (passes < 0) throw UsageError("--passes: must be >= 0");
     tetra::TetraOptions options;
     options.algorithm = parse_algorithm(algorithm);
     options.element_size = size;
     options.verbose = verbose;
+    options.optimize_threshold = threshold;
+    options.extra_passes = passes;
     tetra::TetWriteOptions write_options;
     write_options.msh_version = parse_msh_version(msh_version);
     check_output(output, inputs, force);
