@@ -1,10 +1,12 @@
 // The one place that talks to Gmsh (Debian libgmsh-dev 4.8.4, C++ API).
 //
 // Gmsh is a process-wide singleton and not thread-safe: it is initialised once per process (on
-// first use, never finalised before exit) and every call below holds one process-wide mutex for
-// its whole duration, working in a fresh model that it removes afterwards. Console output is off
-// unless `verbose`; Gmsh's messages are collected with its logger instead. Every Gmsh error
-// (thrown as std::string by the API) becomes pm::InputError("gmsh: <what>: <reason>").
+// first use) and every call below holds one process-wide mutex for its whole duration, working in
+// a fresh model that it clears afterwards. After a failed run Gmsh is finalised and initialised
+// again on next use (4.8.4 otherwise meshes nothing on the following call). Console output is off
+// unless `verbose`; Gmsh's messages are captured with its logger and its error lines become the
+// reason: every Gmsh error (thrown as std::string by the API) becomes
+// pm::InputError("gmsh: <what>: <reason>").
 #pragma once
 
 #include <string>
