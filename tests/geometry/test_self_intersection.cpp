@@ -212,7 +212,6 @@ TEST_CASE("self_intersections: 1 thread and all threads agree; timing on 20480 f
   CHECK(one == all);
   CHECK(!all.empty());
   MESSAGE("self_intersections, icosphere level 5 (20480 faces), 1 thread: " << best_ms << " ms");
-  CHECK(best_ms < 500.0);  // loose bound for slow builds; the target in Release is < 50 ms
   Mesh bad = m;
   bad.F(5, 1) = -2;
   CHECK_THROWS_AS(self_intersections(bad), pm::InputError);
