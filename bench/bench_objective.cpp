@@ -5,6 +5,7 @@
 
 #include "common/parallel.h"
 #include "geometry/icosphere.h"
+#include "geometry/mesh_measures.h"
 #include "geometry/point_grid.h"
 #include "geometry/sampling.h"
 #include "optim/objective.h"
@@ -80,9 +81,41 @@ void nearest_neighbours(benchmark::State& state) {
   }
 }
 
+// The tape part alone (forward + backward of every term, structure held fixed): surface points,
+// chamfer, edge, Laplacian, normal, with the matches of the first iteration near convergence.
+void losses_tape(benchmark::State& state) {
+  Setup s;
+  geo::MatX3d start = s.sphere.V;
+  start.col(0) *= 0.6;
+  start.col(2) *= 0.8;
+  ad::Parameter<float> V("v", start.cast<float>());
+  Rng rng(5);
+  const geo::SurfaceSamples samples = geo::sample_surface(start, s.sphere.F, 5000, rng);
+  const ad::Matrix<float> bary = samples.bary.cast<float>();
+  std::vector<int> p_to_q, q_to_p, centroid_match;
+  std::vector<float> sq;
+  const geo::PointGrid<float>::Points P = samples.points.cast<float>();
+  s.target->grid.nearest_all(P, p_to_q, sq);
+  geo::PointGrid<float>(P).nearest_all(s.target->points, q_to_p, sq);
+  const ad::Matrix<float> normals = geo::face_normals(geo::Mesh{start, s.sphere.F}).cast<float>();
+  ad::Tape<float> tape;
+  for (auto _ : state) {
+    tape.clear();
+    const ad::Tensor<float> X = tape.leaf(V);
+    const ad::Tensor<float> Ps = optim::surface_points(X, s.structure, ad::as_span(samples.face), bary);
+    ad::Tensor<float> total = optim::chamfer_loss(Ps, tape.constant(s.target->points), p_to_q, q_to_p);
+    total = ad::add(total, optim::edge_loss(X, s.structure));
+    total = ad::add(total, ad::mul(optim::laplacian_loss(X, s.structure), 0.1f));
+    total = ad::add(total, ad::mul(optim::normal_loss(X, s.structure, normals), 0.01f));
+    V.zero_grad();
+    tape.backward(total);
+  }
+}
+
 }  // namespace
 
 BENCHMARK(objective_iteration)->ArgsProduct({{1, 2}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(losses_tape)->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK(sampling_5000)->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK(nearest_neighbours)->ArgsProduct({{1, 2}, {0, 1}})->Unit(benchmark::kMicrosecond)->UseRealTime();
 

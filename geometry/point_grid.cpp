@@ -1,207 +1,210 @@
 #include "geometry/point_grid.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <limits>
 
 #include "common/error.h"
 #include "common/parallel.h"
-#include "geometry/kdtree.h"
 
 namespace pm::geo {
 
 namespace {
-// Rings searched on the grid before a query is handed to the KD-tree.
-constexpr int fallback_rings = 1;
+
+constexpr double infinity = std::numeric_limits<double>::infinity();
+// Cell edge in mean sample spacings. Measured on 5000 ellipsoid samples (bench_objective's
+// case): 1 -> 1.3 ms, 1.5 -> 1.1 ms, 2 -> 0.93 ms, 3 -> 0.83 ms, 4 -> 0.86 ms, 6 -> 1.0 ms per
+// 5000 queries near the surface; far queries (cold start) get cheaper still with larger cells.
+constexpr double spacings_per_cell = 3.0;
+constexpr double max_cells_per_point = 8.0;
+// Pruning bounds are compared with this much slack, so a point the cell arithmetic places a
+// rounding error outside its box is still visited (ties included): cost nil, exactness kept.
+constexpr double relative_slack = 1e-9, absolute_slack = 1e-12;
+
+// Squared distance (cell units) from coordinate f to the slab [c, c+1] of cell c along one axis.
+double gap2(double f, int c) {
+  const double d = f < c ? c - f : (f > c + 1 ? f - (c + 1) : 0.0);
+  return d * d;
+}
+
+// The cell of coordinate f (cell units) on an axis of n cells; far-away values clamp to the ends.
+int clamp_cell(double f, int n) { return static_cast<int>(std::clamp(std::floor(f), 0.0, static_cast<double>(n - 1))); }
+
 }  // namespace
 
 template <class T>
-T PointGrid<T>::squared_distance(int index, const Point& q) const {
-  // The same arithmetic as the grid search, so both paths report identical values.
-  return static_cast<T>((points_.row(index).template cast<double>() - q.template cast<double>()).squaredNorm());
-}
-
-template <class T>
-struct PointGrid<T>::Fallback {
-  explicit Fallback(const Points& points) : tree(points) {}
-  KdTreeT<T> tree;
-};
-
-template <class T>
-PointGrid<T>::PointGrid() = default;
-template <class T>
-PointGrid<T>::PointGrid(const Points& points, double cell) {
-  build(points, cell);
-}
-template <class T>
-PointGrid<T>::~PointGrid() = default;
-template <class T>
-PointGrid<T>::PointGrid(PointGrid&&) noexcept = default;
-template <class T>
-PointGrid<T>& PointGrid<T>::operator=(PointGrid&&) noexcept = default;
-
-template <class T>
-const typename PointGrid<T>::Fallback& PointGrid<T>::fallback() const {
-  if (!fallback_) fallback_ = std::make_unique<Fallback>(points_);
-  return *fallback_;
-}
-
-template <class T>
-void PointGrid<T>::build(const Points& points, double cell) {
+void PointGrid<T>::build(PointsRef points, double cell) {
   const Eigen::Index n = points.rows();
   if (n == 0) throw InputError("point grid: empty point set");
+  if (n > std::numeric_limits<int>::max() / 2) throw InputError("point grid: too many points");
   if (!points.allFinite()) throw InputError("point grid: non-finite coordinates");
-  points_ = points;
-  fallback_.reset();
-  const Point lo = points.colwise().minCoeff(), hi = points.colwise().maxCoeff();
-  const Eigen::Vector3d extent = (hi - lo).template cast<double>().transpose();
+  double lo[3], extent[3];
+  for (int k = 0; k < 3; ++k) {
+    lo[k] = static_cast<double>(points.col(k).minCoeff());
+    extent[k] = static_cast<double>(points.col(k).maxCoeff()) - lo[k];
+  }
   if (!(cell > 0)) {
     // Samples on a surface inside the box: spacing ~ sqrt(area / n) with area ~ half the box's
-    // surface (a sphere covers 52% of its box's surface); two spacings per cell.
-    const double box_area = 2 * (extent.x() * extent.y() + extent.y() * extent.z() + extent.z() * extent.x());
-    cell = 2.0 * std::sqrt(std::max(box_area, 1e-300) / (2.0 * static_cast<double>(n)));
+    // surface (a sphere covers 52% of its box's surface).
+    const double box_area = 2 * (extent[0] * extent[1] + extent[1] * extent[2] + extent[2] * extent[0]);
+    cell = spacings_per_cell * std::sqrt(box_area / (2.0 * static_cast<double>(n)));
+    if (!(cell > 0) || !std::isfinite(cell)) cell = std::max({extent[0], extent[1], extent[2], 1.0});
   }
-  // At most ~4 cells per point (and at least one cell per axis).
-  for (;;) {
-    const double cells = std::ceil(extent.x() / cell + 1e-9) * std::ceil(extent.y() / cell + 1e-9) *
-                         std::ceil(extent.z() / cell + 1e-9);
-    if (cells <= 4.0 * static_cast<double>(n) + 64) break;
+  auto cells_along = [&](int k, double h) { return std::max(1.0, std::ceil(extent[k] / h)); };
+  while (cells_along(0, cell) * cells_along(1, cell) * cells_along(2, cell) >
+         max_cells_per_point * static_cast<double>(n) + 64)
     cell *= 1.25;
-  }
   h_ = cell;
-  origin_ = lo;
-  nx_ = std::max(1, static_cast<int>(std::ceil(extent.x() / h_ + 1e-9)));
-  ny_ = std::max(1, static_cast<int>(std::ceil(extent.y() / h_ + 1e-9)));
-  nz_ = std::max(1, static_cast<int>(std::ceil(extent.z() / h_ + 1e-9)));
-  const std::size_t cells = static_cast<std::size_t>(nx_) * ny_ * nz_;
+  inv_h_ = 1.0 / cell;
+  for (int k = 0; k < 3; ++k) {
+    origin_[k] = lo[k];
+    n_[k] = static_cast<int>(cells_along(k, h_));
+  }
+  const std::size_t cells = static_cast<std::size_t>(n_[0]) * static_cast<std::size_t>(n_[1]) * static_cast<std::size_t>(n_[2]);
+  // Counting sort by cell: stable, so equal cells keep increasing original rows.
   start_.assign(cells + 1, 0);
   std::vector<int> cell_id(static_cast<std::size_t>(n));
   for (Eigen::Index i = 0; i < n; ++i) {
-    int cx, cy, cz;
-    cell_id[i] = static_cast<int>(cell_of(points.row(i), cx, cy, cz));
-    ++start_[static_cast<std::size_t>(cell_id[i]) + 1];
+    int c[3];
+    for (int k = 0; k < 3; ++k) c[k] = clamp_cell((static_cast<double>(points(i, k)) - origin_[k]) * inv_h_, n_[k]);
+    const int id = (c[2] * n_[1] + c[1]) * n_[0] + c[0];
+    cell_id[static_cast<std::size_t>(i)] = id;
+    ++start_[static_cast<std::size_t>(id) + 1];
   }
   for (std::size_t c = 0; c < cells; ++c) start_[c + 1] += start_[c];
   order_.resize(static_cast<std::size_t>(n));
-  sorted_.resize(n, 3);
+  xyz_.resize(3 * static_cast<std::size_t>(n));
   std::vector<int> cursor(start_.begin(), start_.end() - 1);
   for (Eigen::Index i = 0; i < n; ++i) {
-    const int at = cursor[static_cast<std::size_t>(cell_id[i])]++;
-    order_[static_cast<std::size_t>(at)] = static_cast<int>(i);
-    sorted_.row(at) = points.row(i);
+    const std::size_t at = static_cast<std::size_t>(cursor[static_cast<std::size_t>(cell_id[static_cast<std::size_t>(i)])]++);
+    order_[at] = static_cast<int>(i);
+    for (int k = 0; k < 3; ++k) xyz_[3 * at + static_cast<std::size_t>(k)] = points(i, k);
   }
 }
 
 template <class T>
-long PointGrid<T>::cell_of(const Point& q, int& cx, int& cy, int& cz) const {
-  auto axis = [&](T v, T o, int n) {
-    const long c = static_cast<long>(std::floor((static_cast<double>(v) - static_cast<double>(o)) / h_));
-    return static_cast<int>(std::clamp<long>(c, 0, n - 1));
+typename PointGrid<T>::Hit PointGrid<T>::search(const T* query) const {
+  PELVIMESH_ASSERT(!order_.empty());
+  const double q[3] = {static_cast<double>(query[0]), static_cast<double>(query[1]), static_cast<double>(query[2])};
+  double f[3];  // the query in cell units (outside [0, n] for queries outside the box)
+  int c[3];
+  for (int k = 0; k < 3; ++k) {
+    f[k] = (q[k] - origin_[k]) * inv_h_;
+    c[k] = clamp_cell(f[k], n_[k]);
+  }
+  const int nx = n_[0], ny = n_[1], nz = n_[2];
+  const double inv_h2 = inv_h_ * inv_h_;
+  double best = infinity;
+  int best_index = std::numeric_limits<int>::max();  // original row of the best point
+  // The largest squared gap (cell units) a cell may have and still hold a point as close as `best`.
+  auto limit = [&] { return best * inv_h2 * (1 + relative_slack) + absolute_slack; };
+  const Eigen::RowVector3d qv(q[0], q[1], q[2]);
+  auto scan = [&](int s0, int s1) {
+    for (int s = s0; s < s1; ++s) {
+      // Written as the callers' reference loops write it, so the rounding is the same.
+      const double d =
+          (Eigen::Map<const Point>(xyz_.data() + 3 * static_cast<std::size_t>(s)).template cast<double>() - qv).squaredNorm();
+      const int index = order_[static_cast<std::size_t>(s)];
+      const bool better = (d < best) | ((d == best) & (index < best_index));  // no branch to mispredict
+      best = better ? d : best;
+      best_index = better ? index : best_index;
+    }
   };
-  cx = axis(q.x(), origin_.x(), nx_);
-  cy = axis(q.y(), origin_.y(), ny_);
-  cz = axis(q.z(), origin_.z(), nz_);
-  return (static_cast<long>(cz) * ny_ + cy) * nx_ + cx;
+  // Range of cells along an axis whose slab is within sqrt(room) of f (room in cell units^2).
+  auto span = [](double f, double room, int n, int& a, int& b) {
+    const double rad = std::sqrt(room) * (1 + relative_slack);
+    a = static_cast<int>(std::clamp(std::ceil(f - rad - 1), 0.0, static_cast<double>(n)));
+    b = static_cast<int>(std::clamp(std::floor(f + rad), -1.0, static_cast<double>(n - 1)));
+  };
+  // One grid row (y, z) with squared yz-gap g: the x-span that can still beat `best`, as one run.
+  auto scan_row = [&](int y, int z, double g, bool skip_own) {
+    const std::size_t row = (static_cast<std::size_t>(z) * static_cast<std::size_t>(ny) + static_cast<std::size_t>(y)) *
+                            static_cast<std::size_t>(nx);
+    int x0 = 0, x1 = nx - 1;
+    if (best < infinity) {
+      const double room = limit() - g;
+      if (room < 0) return;
+      span(f[0], room, nx, x0, x1);
+    }
+    if (!skip_own) {
+      if (x0 <= x1) scan(start_[row + static_cast<std::size_t>(x0)], start_[row + static_cast<std::size_t>(x1) + 1]);
+      return;
+    }
+    const std::size_t own = row + static_cast<std::size_t>(c[0]);
+    if (x0 < c[0]) scan(start_[row + static_cast<std::size_t>(x0)], start_[own]);
+    if (x1 > c[0]) scan(start_[own + 1], start_[row + static_cast<std::size_t>(x1) + 1]);
+  };
+
+  // The query's own cell first: usually it bounds the search to a few neighbouring runs.
+  const std::size_t own_cell =
+      (static_cast<std::size_t>(c[2]) * static_cast<std::size_t>(ny) + static_cast<std::size_t>(c[1])) *
+          static_cast<std::size_t>(nx) +
+      static_cast<std::size_t>(c[0]);
+  scan(start_[own_cell], start_[own_cell + 1]);
+  scan_row(c[1], c[2], gap2(f[1], c[1]) + gap2(f[2], c[2]), true);
+  // Chebyshev rings of rows around (c[1], c[2]); every row of ring r has been scanned (over the
+  // x-span that matters) before the bound for the rows outside the ring is tested.
+  for (int r = 1;; ++r) {
+    // Rows outside the block [c-r+1, c+r-1]^2 lie at least `out` cells away in y or z.
+    double out = infinity;
+    if (c[1] - r + 1 > 0) out = std::min(out, f[1] - (c[1] - r + 1));
+    if (c[1] + r - 1 < ny - 1) out = std::min(out, (c[1] + r) - f[1]);
+    if (c[2] - r + 1 > 0) out = std::min(out, f[2] - (c[2] - r + 1));
+    if (c[2] + r - 1 < nz - 1) out = std::min(out, (c[2] + r) - f[2]);
+    if (out == infinity || (best < infinity && out * out > limit())) break;
+    for (int z : {c[2] - r, c[2] + r}) {  // the two full yz-rows of the ring
+      if (z < 0 || z >= nz) continue;
+      const double gz = gap2(f[2], z);
+      int y0 = std::max(0, c[1] - r), y1 = std::min(ny - 1, c[1] + r);
+      if (best < infinity) {
+        if (gz > limit()) continue;
+        int a, b;
+        span(f[1], limit() - gz, ny, a, b);
+        y0 = std::max(y0, a), y1 = std::min(y1, b);
+      }
+      for (int y = y0; y <= y1; ++y) {
+        const double g = gz + gap2(f[1], y);
+        if (best == infinity || g <= limit()) scan_row(y, z, g, false);
+      }
+    }
+    for (int y : {c[1] - r, c[1] + r}) {  // the two side columns, without their corners
+      if (y < 0 || y >= ny) continue;
+      const double gy = gap2(f[1], y);
+      int z0 = std::max(0, c[2] - r + 1), z1 = std::min(nz - 1, c[2] + r - 1);
+      if (best < infinity) {
+        if (gy > limit()) continue;
+        int a, b;
+        span(f[2], limit() - gy, nz, a, b);
+        z0 = std::max(z0, a), z1 = std::min(z1, b);
+      }
+      for (int z = z0; z <= z1; ++z) {
+        const double g = gy + gap2(f[2], z);
+        if (best == infinity || g <= limit()) scan_row(y, z, g, false);
+      }
+    }
+  }
+  PELVIMESH_ASSERT(best < infinity);
+  return {best_index, static_cast<T>(best)};
 }
 
 template <class T>
 typename PointGrid<T>::Hit PointGrid<T>::nearest(const Point& q) const {
-  Hit hit = nearest_within_rings(q, fallback_rings);
-  if (hit.index >= 0) return hit;
-  const int index = fallback().tree.nearest(q).index;
-  return {index, squared_distance(index, q)};
+  if (!q.allFinite()) throw InputError("point grid: non-finite query");
+  return search(q.data());
 }
 
 template <class T>
-typename PointGrid<T>::Hit PointGrid<T>::nearest_within_rings(const Point& q, int max_ring_limit) const {
-  PELVIMESH_ASSERT(!order_.empty());
-  int cx, cy, cz;
-  cell_of(q, cx, cy, cz);
-  // Offsets of q inside the grid, in cell units (may lie outside [0, n] for outside queries).
-  const double fx = (static_cast<double>(q.x()) - static_cast<double>(origin_.x())) / h_;
-  const double fy = (static_cast<double>(q.y()) - static_cast<double>(origin_.y())) / h_;
-  const double fz = (static_cast<double>(q.z()) - static_cast<double>(origin_.z())) / h_;
-  double best = std::numeric_limits<double>::infinity();
-  int best_sorted = -1;
-  // Squared distance (in cell units) from q to the box of cells [c, c+1) along one axis.
-  auto gap = [](double f, int c) {
-    const double d = f < c ? c - f : (f > c + 1 ? f - (c + 1) : 0.0);
-    return d * d;
-  };
-  auto scan_cell = [&](int x, int y, int z) {
-    const long c = (static_cast<long>(z) * ny_ + y) * nx_ + x;
-    for (int s = start_[static_cast<std::size_t>(c)]; s < start_[static_cast<std::size_t>(c) + 1]; ++s) {
-      const double d = (sorted_.row(s).template cast<double>() - q.template cast<double>()).squaredNorm();
-      if (d < best || (d == best && best_sorted >= 0 &&
-                       order_[static_cast<std::size_t>(s)] < order_[static_cast<std::size_t>(best_sorted)])) {
-        best = d;
-        best_sorted = s;
-      }
-    }
-  };
-  const double h2 = h_ * h_;
-  // Grow Chebyshev rings around q's cell; in each ring visit only cells whose box can still hold
-  // a closer point; stop when the whole next ring is farther than the best distance.
-  const int max_ring = max_ring_limit < 0 ? std::max({nx_, ny_, nz_}) : max_ring_limit;
-  bool resolved = false;
-  for (int r = 0; r <= max_ring; ++r) {
-    for (int z = cz - r; z <= cz + r; ++z) {
-      if (z < 0 || z >= nz_) continue;
-      const double gz = gap(fz, z);
-      for (int y = cy - r; y <= cy + r; ++y) {
-        if (y < 0 || y >= ny_) continue;
-        const double gy = gap(fy, y) + gz;
-        const bool on_shell_yz = std::abs(z - cz) == r || std::abs(y - cy) == r;
-        for (int x = cx - r; x <= cx + r; x += (on_shell_yz || r == 0) ? 1 : 2 * r) {
-          if (x < 0 || x >= nx_) continue;
-          if ((gap(fx, x) + gy) * h2 > best) continue;
-          scan_cell(x, y, z);
-        }
-      }
-    }
-    // Every cell not yet visited lies beyond one of the block's open sides (a side that has not
-    // reached the grid's edge); q is at least `out` cells from all of them. Ties beyond the block
-    // must still be visited, hence the strict comparison.
-    double out = std::numeric_limits<double>::infinity();
-    if (cx - r > 0) out = std::min(out, fx - (cx - r));
-    if (cx + r < nx_ - 1) out = std::min(out, (cx + r + 1) - fx);
-    if (cy - r > 0) out = std::min(out, fy - (cy - r));
-    if (cy + r < ny_ - 1) out = std::min(out, (cy + r + 1) - fy);
-    if (cz - r > 0) out = std::min(out, fz - (cz - r));
-    if (cz + r < nz_ - 1) out = std::min(out, (cz + r + 1) - fz);
-    if (out == std::numeric_limits<double>::infinity() || (best_sorted >= 0 && out > 0 && out * out * h2 > best)) {
-      resolved = true;  // the block covers the grid, or nothing outside it can be closer
-      break;
-    }
-  }
-  if (!resolved) return {-1, 0};
-  PELVIMESH_ASSERT(best_sorted >= 0);
-  return {order_[static_cast<std::size_t>(best_sorted)], static_cast<T>(best)};
-}
-
-template <class T>
-void PointGrid<T>::nearest_all(const Points& queries, std::vector<int>& index, std::vector<T>& squared) const {
+void PointGrid<T>::nearest_all(PointsRef queries, std::vector<int>& index, std::vector<T>& squared) const {
+  if (!queries.allFinite()) throw InputError("point grid: non-finite query");
   index.resize(static_cast<std::size_t>(queries.rows()));
   squared.resize(static_cast<std::size_t>(queries.rows()));
-  std::atomic<bool> far{false};
   pm::parallel_for(queries.rows(), 512, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
     for (std::ptrdiff_t i = b; i < e; ++i) {
-      const Hit h = nearest_within_rings(queries.row(i), fallback_rings);
+      const T q[3] = {queries(i, 0), queries(i, 1), queries(i, 2)};
+      const Hit h = search(q);
       index[static_cast<std::size_t>(i)] = h.index;
       squared[static_cast<std::size_t>(i)] = h.squared;
-      if (h.index < 0) far = true;
     }
-  });
-  if (!far) return;
-  const auto& tree = fallback().tree;  // built once, serially, before the parallel pass
-  pm::parallel_for(queries.rows(), 512, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
-    for (std::ptrdiff_t i = b; i < e; ++i)
-      if (index[static_cast<std::size_t>(i)] < 0) {
-        const int n = tree.nearest(queries.row(i)).index;
-        index[static_cast<std::size_t>(i)] = n;
-        squared[static_cast<std::size_t>(i)] = squared_distance(n, queries.row(i));
-      }
   });
 }
 

@@ -8,7 +8,7 @@ namespace pm::optim {
 Target::Target(ad::Matrix<float> p, ad::Matrix<float> n) : points(std::move(p)), normals(std::move(n)) {
   if (points.rows() == 0 || points.cols() != 3 || normals.rows() != points.rows() || normals.cols() != 3)
     throw InputError("objective target: expected matching #Q x 3 points and normals");
-  grid.build(geo::PointGrid<float>::Points(points));
+  grid.build(points);
 }
 
 ObjectiveTerms evaluate_objective(const ad::Tensor<float>& V, const MeshStructure& s, const Target& target,
@@ -17,27 +17,24 @@ ObjectiveTerms evaluate_objective(const ad::Tensor<float>& V, const MeshStructur
   ad::Tape<float>& tape = V.tape();
   const ObjectiveWeights& w = options.weights;
   ObjectiveTerms terms;
-  const geo::MatX3f vertices = V.value();
+  const ad::Matrix<float>& vertices = V.value();  // tape nodes never move while the tape grows
+  if (vertices.rows() != s.num_vertices || vertices.cols() != 3)
+    ad::throw_shape_error("evaluate_objective", "expected " + std::to_string(s.num_vertices) + " x 3 vertices, got " + V.shape());
 
-  std::vector<int> p_to_q;
-  std::vector<int> q_to_p;
-  std::vector<float> squared;
+  std::vector<int> matches;
+  std::vector<float> squared;  // unused distances of the matches
   if (w.chamfer != 0) {
     // Structure: resample the current surface, then match both ways (off the tape).
-    ad::Tensor<float> P;
+    ad::Tensor<float> P = V;
     if (options.mesh_samples > 0) {
-      const geo::SurfaceSamples samples =
-          geo::AreaSampler(vertices.cast<double>(), s.F).sample(options.mesh_samples, rng);
+      const geo::SurfaceSamples samples = geo::AreaSampler(vertices.cast<double>(), s.F).sample(options.mesh_samples, rng);
       P = surface_points(V, s, ad::as_span(samples.face), ad::Matrix<float>(samples.bary.cast<float>()));
-    } else {
-      P = V;
     }
-    const geo::PointGrid<float>::Points p_values = P.value();
-    std::vector<int> forward;
-    target.grid.nearest_all(p_values, forward, squared);
-    const geo::PointGrid<float> mesh_grid(p_values);
-    mesh_grid.nearest_all(geo::PointGrid<float>::Points(target.points), q_to_p, squared);
-    terms.chamfer = chamfer_loss(P, tape.constant(target.points), forward, q_to_p);
+    std::vector<int> p_to_q;
+    target.grid.nearest_all(P.value(), p_to_q, squared);
+    const geo::PointGrid<float> mesh_grid(P.value());
+    mesh_grid.nearest_all(target.points, matches, squared);
+    terms.chamfer = chamfer_loss(P, tape.constant(target.points), p_to_q, matches);
     terms.total = ops::mul(terms.chamfer, static_cast<float>(w.chamfer));
   }
   auto accumulate = [&](ad::Tensor<float>& term, ad::Tensor<float> value, double weight) {
@@ -52,9 +49,9 @@ ObjectiveTerms evaluate_objective(const ad::Tensor<float>& V, const MeshStructur
     geo::PointGrid<float>::Points centroids(s.F.rows(), 3);
     for (Eigen::Index f = 0; f < s.F.rows(); ++f)
       centroids.row(f) = (vertices.row(s.F(f, 0)) + vertices.row(s.F(f, 1)) + vertices.row(s.F(f, 2))) / 3.0f;
-    target.grid.nearest_all(centroids, p_to_q, squared);
+    target.grid.nearest_all(centroids, matches, squared);
     ad::Matrix<float> target_normals(s.F.rows(), 3);
-    for (Eigen::Index f = 0; f < s.F.rows(); ++f) target_normals.row(f) = target.normals.row(p_to_q[static_cast<std::size_t>(f)]);
+    for (Eigen::Index f = 0; f < s.F.rows(); ++f) target_normals.row(f) = target.normals.row(matches[static_cast<std::size_t>(f)]);
     accumulate(terms.normal, normal_loss(V, s, target_normals), w.normal);
   }
   if (w.normal_consistency != 0) accumulate(terms.normal_consistency, normal_consistency_loss(V, s), w.normal_consistency);

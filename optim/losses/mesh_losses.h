@@ -4,8 +4,11 @@
 //
 //   V          #V x 3 vertex positions on the tape
 //   structure  connectivity (MeshStructure), off the tape
+// Each function records ONE tape node (a fused kernel: forward value and a captureless backward,
+// serial loops, so the bits do not depend on the thread count); sums are accumulated in double.
 // Empty inputs: a mesh always has faces and edges (MeshStructure refuses empty F); a point set
-// may not be empty (chamfer_loss throws ShapeError).
+// may not be empty (chamfer_loss throws ShapeError). ShapeError also for V not
+// structure.num_vertices x 3, and for face or match indices out of range.
 #pragma once
 
 #include "autodiff/autodiff.h"
@@ -19,7 +22,8 @@ template <class T>
 ad::Tensor<T> surface_points(const ad::Tensor<T>& V, const MeshStructure& structure, ad::IndexSpan face,
                              const ad::Matrix<T>& bary);
 
-// Unit face normals by the right-hand rule over F's corners: #F x 3.
+// Unit face normals by the right-hand rule over F's corners: #F x 3. A zero-area face gets its
+// cross product / 1e-12 (~0), as ad::normalize_rows.
 template <class T>
 ad::Tensor<T> face_normals(const ad::Tensor<T>& V, const MeshStructure& structure);
 
@@ -34,7 +38,8 @@ ad::Tensor<T> chamfer_loss(const ad::Tensor<T>& P, const ad::Tensor<T>& Q, ad::I
 template <class T>
 ad::Tensor<T> edge_loss(const ad::Tensor<T>& V, const MeshStructure& structure);
 
-// Uniform Laplacian smoothness (eq. 5): mean over vertices of |v_i - mean of its one-ring|^2.
+// Uniform Laplacian smoothness (eq. 5): mean over vertices of |v_i - mean of its one-ring|^2
+// (a vertex without neighbours contributes |v_i|^2, as ad::segment_mean's empty segment).
 template <class T>
 ad::Tensor<T> laplacian_loss(const ad::Tensor<T>& V, const MeshStructure& structure);
 
@@ -44,7 +49,7 @@ template <class T>
 ad::Tensor<T> normal_loss(const ad::Tensor<T>& V, const MeshStructure& structure, const ad::Matrix<T>& target_normals);
 
 // Normal consistency (optional regulariser, as PyTorch3D's): mean over interior edges of
-// 1 - <n_f, n_g> for the two faces f, g of the edge.
+// 1 - <n_f, n_g> for the two faces f, g of the edge; 0 for a mesh without interior edges.
 template <class T>
 ad::Tensor<T> normal_consistency_loss(const ad::Tensor<T>& V, const MeshStructure& structure);
 

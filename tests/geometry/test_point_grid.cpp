@@ -82,3 +82,60 @@ TEST_CASE("point grid: ties go to the lowest index; degenerate sets; bad input")
   nan << std::nan(""), 0, 0;
   CHECK_THROWS_AS(PointGrid<double>{nan}, InputError);
 }
+
+TEST_CASE("point grid: far queries (a cold start) and queries far outside the box stay exact") {
+  Rng rng(5);
+  // The target: a small ellipsoid shell; the queries: a sphere of radius 1 around it, its centre,
+  // and points far outside the grid's box.
+  PointGrid<float>::Points pts = random_sphere_points<float>(5000, rng);
+  pts.col(0) *= 0.3f;
+  pts.col(2) *= 0.5f;
+  const PointGrid<float> grid(pts);
+  PointGrid<float>::Points queries = random_sphere_points<float>(1500, rng);
+  queries.row(0).setZero();
+  queries.row(1) << 40.0f, -3.0f, 2.0f;
+  queries.row(2) << -1e6f, 1e6f, 0.5f;
+  std::vector<int> idx;
+  std::vector<float> sq;
+  grid.nearest_all(queries, idx, sq);
+  for (int i = 0; i < queries.rows(); ++i) {
+    const auto [b, d] = brute<float>(pts, queries.row(i));
+    CHECK(idx[i] == b);
+    CHECK(sq[i] == static_cast<float>(d));
+    CHECK(grid.nearest(queries.row(i)).index == idx[i]);
+  }
+}
+
+TEST_CASE("point grid: exact ties across cell boundaries go to the lowest index") {
+  // A lattice: queries at the centres of lattice cubes are equidistant from 8 points that the
+  // grid files in different cells; the lowest original row must win whatever the cell order.
+  const int m = 12;
+  PointGrid<double>::Points lattice(m * m * m, 3);
+  std::vector<int> shuffled(static_cast<std::size_t>(m * m * m));
+  for (int i = 0; i < m * m * m; ++i) shuffled[static_cast<std::size_t>(i)] = (i * 7919) % (m * m * m);  // a permutation
+  for (int i = 0; i < m * m * m; ++i) {
+    const int p = shuffled[static_cast<std::size_t>(i)];
+    lattice.row(i) << p % m, (p / m) % m, p / (m * m);
+  }
+  for (double cell : {0.0, 0.5, 1.0, 2.5}) {
+    const PointGrid<double> grid(lattice, cell);
+    PointGrid<double>::Points queries(200, 3);
+    Rng rng(9);
+    for (int i = 0; i < 200; ++i)
+      queries.row(i) << std::floor(rng.uniform(-2, m + 1)) + 0.5, std::floor(rng.uniform(0, m - 1)) + 0.5,
+          i % 2 ? std::floor(rng.uniform(0, m - 1)) + 0.5 : std::floor(rng.uniform(0, m));
+    std::vector<int> idx;
+    std::vector<double> sq;
+    grid.nearest_all(queries, idx, sq);
+    for (int i = 0; i < 200; ++i) {
+      const auto [b, d] = brute<double>(lattice, queries.row(i));
+      CHECK(idx[i] == b);
+      CHECK(sq[i] == d);
+    }
+  }
+  PointGrid<double>::Points bad(1, 3);
+  bad << 0, std::numeric_limits<double>::infinity(), 0;
+  std::vector<int> idx;
+  std::vector<double> sq;
+  CHECK_THROWS_AS(PointGrid<double>(lattice).nearest_all(bad, idx, sq), InputError);
+}

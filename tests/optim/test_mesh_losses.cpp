@@ -149,3 +149,112 @@ TEST_CASE("the chamfer loss with exact nearest neighbours equals the CD metric o
   const double loss = optim::chamfer_loss(tape.constant(P), tape.constant(Q), p_to_q, q_to_p).item();
   CHECK(loss == doctest::Approx(geo::chamfer_distance(P, Q)).epsilon(1e-12));
 }
+
+TEST_CASE("fused losses: isolated vertices, open meshes, degenerate faces, constant targets, float") {
+  Octahedron o;
+  // A seventh vertex used by no face: its one-ring is empty, so its Laplacian residual is itself.
+  Md V7(7, 3);
+  V7 << o.V, Md::Constant(1, 3, 0.3);
+  const auto s7 = optim::MeshStructure::from_faces(o.F, 7);
+  ad::Tape<double> tape;
+  {
+    double loss = (V7.row(6)).squaredNorm() / 7;
+    for (int i = 0; i < 6; ++i) {
+      std::set<int> ring;
+      for (int f = 0; f < 8; ++f)
+        for (int k = 0; k < 3; ++k)
+          if (o.F(f, k) == i) ring.insert(o.F(f, (k + 1) % 3)), ring.insert(o.F(f, (k + 2) % 3));
+      Eigen::RowVector3d m = Eigen::RowVector3d::Zero();
+      for (int j : ring) m += V7.row(j) / static_cast<double>(ring.size());
+      loss += (V7.row(i) - m).squaredNorm() / 7;
+    }
+    CHECK(optim::laplacian_loss(tape.constant(V7), s7).item() == doctest::Approx(loss).epsilon(1e-12));
+  }
+  const GradCheckOptions loose{.eps = 1e-6, .rtol = 1e-5, .atol = 1e-8};
+  CHECK_GRADIENT([&](ad::Tape<double>&, const std::vector<TensorD>& in) { return optim::laplacian_loss(in[0], s7); },
+                 {V7}, loose);
+
+  // An open mesh (one face removed): fewer face pairs; a single triangle has none (loss 0).
+  const geo::MatX3i open = o.F.topRows(7);
+  const auto so = optim::MeshStructure::from_faces(open, 6);
+  CHECK(so.face_pair_a.size() == 9);
+  {
+    double nc = 0;
+    for (std::size_t k = 0; k < so.face_pair_a.size(); ++k)
+      nc += (1 - face_normal(o.V, open, so.face_pair_a[k]).dot(face_normal(o.V, open, so.face_pair_b[k]))) / 9;
+    CHECK(optim::normal_consistency_loss(tape.constant(o.V), so).item() == doctest::Approx(nc).epsilon(1e-12));
+  }
+  CHECK_GRADIENT(
+      [&](ad::Tape<double>&, const std::vector<TensorD>& in) { return optim::normal_consistency_loss(in[0], so); },
+      {o.V}, loose);
+  const auto single = optim::MeshStructure::from_faces(o.F.topRows(1), 6);
+  CHECK(optim::normal_consistency_loss(tape.constant(o.V), single).item() == 0.0);
+
+  // face_normals as its own node: unit rows equal to the loop, gradient-checked.
+  const Md N = optim::face_normals(tape.constant(o.V), so).value();
+  for (int f = 0; f < 7; ++f) CHECK((N.row(f) - face_normal(o.V, open, f)).norm() < 1e-14);
+  CHECK_GRADIENT([&](ad::Tape<double>&, const std::vector<TensorD>& in) { return optim::face_normals(in[0], so); },
+                 {o.V}, loose);
+
+  // A degenerate (zero-area) face: its normal is 0, the loss stays finite and so does its gradient.
+  Md flat = o.V;
+  flat.row(4) = 0.5 * (flat.row(0) + flat.row(2));  // face 0 = (0, 2, 4) collapses to a segment
+  Rng rng(75);
+  Md target = random_matrix(8, 3, rng);
+  target.rowwise().normalize();
+  {
+    double loss = 1.0 / 8;  // face 0 contributes 1 - 0
+    for (int f = 1; f < 8; ++f) loss += (1 - face_normal(flat, o.F, f).dot(target.row(f))) / 8;
+    const auto n = optim::normal_loss(tape.constant(flat), optim::MeshStructure::from_faces(o.F, 6), target);
+    CHECK(n.item() == doctest::Approx(loss).epsilon(1e-4));  // the collapsed face's cross is ~1e-17, not 0
+    ad::Parameter<double> P("v", flat);
+    ad::Tape<double> t2;
+    const auto s = optim::MeshStructure::from_faces(o.F, 6);
+    t2.backward(optim::normal_loss(t2.leaf(P), s, target));
+    CHECK(P.grad.allFinite());
+  }
+  // Edge loss with a zero-length edge (the kink of |e|): finite value and gradient.
+  {
+    Md pinched = o.V;
+    pinched.row(4) = pinched.row(0);
+    ad::Parameter<double> P("v", pinched);
+    ad::Tape<double> t2;
+    const auto s = optim::MeshStructure::from_faces(o.F, 6);
+    const auto e = optim::edge_loss(t2.leaf(P), s);
+    CHECK(std::isfinite(e.item()));
+    t2.backward(e);
+    CHECK(P.grad.allFinite());
+  }
+
+  // Chamfer against a constant target (only P gets a gradient), and with P matched to itself.
+  const std::vector<int> face = {0, 3, 3, 7, 5};
+  Md bary = random_matrix(5, 3, rng, 0.1, 1.0);
+  for (int i = 0; i < 5; ++i) bary.row(i) /= bary.row(i).sum();
+  const Md Q = random_matrix(4, 3, rng);
+  const std::vector<int> p_to_q = {1, 0, 3, 3, 2}, q_to_p = {4, 4, 0, 1};
+  const auto s = optim::MeshStructure::from_faces(o.F, 6);
+  CHECK_GRADIENT([&](ad::Tape<double>& t, const std::vector<TensorD>& in) {
+    return optim::chamfer_loss(optim::surface_points(in[0], s, face, bary), t.constant(Q), p_to_q, q_to_p);
+  }, {o.V});
+  const std::vector<int> shift = {1, 2, 3, 4, 0};
+  CHECK_GRADIENT([&](ad::Tape<double>&, const std::vector<TensorD>& in) {
+    const TensorD P = optim::surface_points(in[0], s, face, bary);
+    return optim::chamfer_loss(P, P, shift, shift);
+  }, {o.V});
+  CHECK_THROWS_AS(optim::chamfer_loss(tape.constant(Md(5, 3)), tape.constant(Q), std::vector<int>{9, 0, 0, 0, 0}, q_to_p),
+                  ad::ShapeError);
+  CHECK_THROWS_AS(optim::surface_points(tape.constant(o.V), s, std::vector<int>{0, 1, 2, 3, 8}, bary), ad::ShapeError);
+  CHECK_THROWS_AS(optim::edge_loss(tape.constant(V7), s), ad::ShapeError);
+
+  // The float instantiation computes the same values (to float precision).
+  ad::Tape<float> tf;
+  const ad::Matrix<float> Vf = o.V.cast<float>();
+  auto Tf = tf.constant(Vf);
+  auto Td = tape.constant(o.V);
+  CHECK(optim::edge_loss(Tf, s).item() == doctest::Approx(optim::edge_loss(Td, s).item()).epsilon(1e-5));
+  CHECK(optim::laplacian_loss(Tf, s).item() == doctest::Approx(optim::laplacian_loss(Td, s).item()).epsilon(1e-5));
+  CHECK(optim::normal_loss(Tf, s, ad::Matrix<float>(target.cast<float>())).item() ==
+        doctest::Approx(optim::normal_loss(Td, s, target).item()).epsilon(1e-5));
+  CHECK(optim::normal_consistency_loss(Tf, s).item() ==
+        doctest::Approx(optim::normal_consistency_loss(Td, s).item()).epsilon(1e-4));
+}

@@ -1,0 +1,91 @@
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstring>
+#include <memory>
+
+#include "common/error.h"
+#include "common/parallel.h"
+#include "geometry/icosphere.h"
+#include "geometry/sampling.h"
+#include "optim/objective.h"
+
+using namespace pm;
+
+namespace {
+
+// The level-3 template against an ellipsoid target, as in a fit.
+struct Case {
+  geo::Mesh sphere = geo::icosphere(3);
+  optim::MeshStructure structure = optim::MeshStructure::from_faces(sphere.F, static_cast<int>(sphere.V.rows()));
+  std::unique_ptr<optim::Target> target;
+  Case() {
+    geo::Mesh ellipsoid = geo::icosphere(4);
+    ellipsoid.V.col(0) *= 0.6;
+    ellipsoid.V.col(2) *= 0.8;
+    Rng rng(11);
+    const auto samples = geo::sample_surface(ellipsoid.V, ellipsoid.F, 3000, rng);
+    target = std::make_unique<optim::Target>(samples.points.cast<float>(),
+                                             geo::sample_normals(ellipsoid.V, ellipsoid.F, samples).cast<float>());
+  }
+};
+
+struct Evaluation {
+  std::vector<float> terms;  // total, chamfer, edge, laplacian, normal, normal consistency
+  ad::Matrix<float> grad;
+};
+
+Evaluation evaluate(const Case& c, const geo::MatX3d& start, int threads, std::uint64_t seed) {
+  ThreadLimit limit(threads);
+  ad::Parameter<float> V("v", start.cast<float>());
+  ad::Tape<float> tape;
+  Rng rng(seed);
+  optim::ObjectiveOptions options;
+  options.weights.normal_consistency = 0.5;
+  const optim::ObjectiveTerms t = optim::evaluate_objective(tape.leaf(V), c.structure, *c.target, options, rng);
+  tape.backward(t.total);
+  return {{t.total.item(), t.chamfer.item(), t.edge.item(), t.laplacian.item(), t.normal.item(),
+           t.normal_consistency.item()},
+          V.grad};
+}
+
+bool same_bytes(const Evaluation& a, const Evaluation& b) {
+  return a.terms.size() == b.terms.size() && a.grad.size() == b.grad.size() &&
+         std::memcmp(a.terms.data(), b.terms.data(), a.terms.size() * sizeof(float)) == 0 &&
+         std::memcmp(a.grad.data(), b.grad.data(), static_cast<std::size_t>(a.grad.size()) * sizeof(float)) == 0;
+}
+
+}  // namespace
+
+TEST_CASE("objective: same seed, same bytes, with 1 or 2 threads (cold start and near convergence)") {
+  const Case c;
+  geo::MatX3d near = c.sphere.V;
+  near.col(0) *= 0.6;
+  near.col(2) *= 0.8;
+  for (const geo::MatX3d* start : std::vector<const geo::MatX3d*>{&c.sphere.V, &near}) {
+    const Evaluation one = evaluate(c, *start, 1, 5), two = evaluate(c, *start, 2, 5), again = evaluate(c, *start, 2, 5);
+    CHECK(same_bytes(one, two));
+    CHECK(same_bytes(two, again));
+    CHECK(!same_bytes(one, evaluate(c, *start, 1, 6)));  // the seed does change the samples
+    for (float v : one.terms) CHECK(std::isfinite(v));
+  }
+}
+
+TEST_CASE("objective: the terms drop from the cold start to the fitted shape; bad input") {
+  const Case c;
+  geo::MatX3d near = c.sphere.V;
+  near.col(0) *= 0.6;
+  near.col(2) *= 0.8;
+  const Evaluation cold = evaluate(c, c.sphere.V, 1, 5), fitted = evaluate(c, near, 1, 5);
+  CHECK(fitted.terms[1] < 0.5f * cold.terms[1]);  // chamfer
+  CHECK(fitted.terms[4] < cold.terms[4]);         // normal
+  ad::Tape<float> tape;
+  Rng rng(1);
+  ad::Parameter<float> wrong("v", ad::Matrix<float>::Zero(5, 3));
+  CHECK_THROWS_AS(optim::evaluate_objective(tape.leaf(wrong), c.structure, *c.target, {}, rng), ad::ShapeError);
+  optim::ObjectiveOptions none;
+  none.weights = {0, 0, 0, 0, 0};
+  ad::Parameter<float> V("v", c.sphere.V.cast<float>());
+  CHECK_THROWS_AS(optim::evaluate_objective(tape.leaf(V), c.structure, *c.target, none, rng), InputError);
+  CHECK_THROWS_AS(optim::Target(ad::Matrix<float>(0, 3), ad::Matrix<float>(0, 3)), InputError);
+}
