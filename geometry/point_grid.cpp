@@ -12,9 +12,11 @@ namespace pm::geo {
 namespace {
 
 constexpr double infinity = std::numeric_limits<double>::infinity();
-// Cell edge in mean sample spacings. Measured on 5000 ellipsoid samples (bench_objective's
-// case): 1 -> 1.3 ms, 1.5 -> 1.1 ms, 2 -> 0.93 ms, 3 -> 0.83 ms, 4 -> 0.86 ms, 6 -> 1.0 ms per
-// 5000 queries near the surface; far queries (cold start) get cheaper still with larger cells.
+// Cell edge in mean sample spacings. Measured (one thread, loaded 2-core machine) for 5000
+// queries against 5000 ellipsoid samples: near the surface 1 -> 1.3 ms, 1.5 -> 1.1, 2 -> 0.93,
+// 3 -> 0.83, 4 -> 0.86, 6 -> 1.0; far (unit sphere, a cold start) 1 -> 9.0 ms, 1.5 -> 7.9,
+// 2 -> 6.1, 3 -> 4.5, 6 -> 3.3. Fewer, fuller cells win because a run of points is cheaper than
+// the bookkeeping of one more row.
 constexpr double spacings_per_cell = 3.0;
 constexpr double max_cells_per_point = 8.0;
 // Pruning bounds are compared with this much slack, so a point the cell arithmetic places a
