@@ -101,15 +101,26 @@ typename PointGrid<T>::Hit PointGrid<T>::search(const T* query) const {
   // The largest squared gap (cell units) a cell may have and still hold a point as close as `best`.
   auto limit = [&] { return best * inv_h2 * (1 + relative_slack) + absolute_slack; };
   const Eigen::RowVector3d qv(q[0], q[1], q[2]);
+  // Two passes per block of a run: the distances and their minimum (no dependency on `best`, so
+  // the loop pipelines), then, only if the block can win, the lowest original row at that minimum.
   auto scan = [&](int s0, int s1) {
-    for (int s = s0; s < s1; ++s) {
-      // Written as the callers' reference loops write it, so the rounding is the same.
-      const double d =
-          (Eigen::Map<const Point>(xyz_.data() + 3 * static_cast<std::size_t>(s)).template cast<double>() - qv).squaredNorm();
-      const int index = order_[static_cast<std::size_t>(s)];
-      const bool better = (d < best) | ((d == best) & (index < best_index));  // no branch to mispredict
-      best = better ? d : best;
-      best_index = better ? index : best_index;
+    constexpr int block = 32;
+    double d[block];
+    for (int b = s0; b < s1; b += block) {
+      const int e = std::min(s1, b + block);
+      double m = infinity;
+      for (int s = b; s < e; ++s) {
+        // Written as the callers' reference loops write it, so the rounding is the same.
+        d[s - b] =
+            (Eigen::Map<const Point>(xyz_.data() + 3 * static_cast<std::size_t>(s)).template cast<double>() - qv).squaredNorm();
+        m = std::min(m, d[s - b]);
+      }
+      if (m > best) continue;
+      for (int s = b; s < e; ++s)
+        if (d[s - b] == m) {
+          const int index = order_[static_cast<std::size_t>(s)];
+          if (m < best || index < best_index) best = m, best_index = index;
+        }
     }
   };
   // Range of cells along an axis whose slab is within sqrt(room) of f (room in cell units^2).
