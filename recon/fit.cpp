@@ -1,5 +1,6 @@
 #include "recon/fit.h"
 
+#include <Eigen/Eigenvalues>
 #include <chrono>
 #include <memory>
 
@@ -7,14 +8,55 @@
 #include "geometry/icosphere.h"
 #include "geometry/metrics.h"
 #include "geometry/sampling.h"
+#include "geometry/self_intersection.h"
+#include "geometry/untangle.h"
 #include "optim/optimizer.h"
 
 namespace pm::recon {
+
+namespace {
+
+// The unit sphere's vertices mapped onto the principal-axes ellipsoid of the target points.
+geo::MatX3d ellipsoid_start(const geo::MatX3d& sphere, const geo::MatX3d& target) {
+  const Eigen::RowVector3d centre = target.colwise().mean();
+  const geo::MatX3d centred = target.rowwise() - centre;
+  const Eigen::Matrix3d covariance = centred.transpose() * centred / static_cast<double>(target.rows());
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(covariance);
+  const Eigen::Vector3d semi_axes = (3.0 * eigen.eigenvalues().cwiseMax(0.0)).cwiseSqrt();
+  const Eigen::Matrix3d R = eigen.eigenvectors();
+  const Eigen::Matrix3d stretch = R * semi_axes.asDiagonal() * R.transpose();
+  return (sphere * stretch.transpose()).rowwise() + centre;
+}
+
+// Iterations of each level, coarse first: the fine level gets half, the others share the rest.
+std::vector<int> level_budget(int iterations, int levels) {
+  if (levels == 1) return {iterations};
+  std::vector<int> budget(static_cast<std::size_t>(levels));
+  const int fine = iterations - iterations / 2;
+  const int coarse = iterations - fine;
+  for (int l = 0; l + 1 < levels; ++l) budget[static_cast<std::size_t>(l)] = coarse / (levels - 1) + (l < coarse % (levels - 1) ? 1 : 0);
+  budget.back() = fine;
+  return budget;
+}
+
+// geo::untangle on the current positions, booked in `result`; returns the new positions.
+geo::MatX3d untangle(const geo::Mesh& mesh, FitResult& result) {
+  const geo::UntangleResult u = geo::untangle(mesh);
+  if (u.pairs_before == 0) return mesh.V;
+  result.self_intersections_fitted += u.pairs_before;
+  result.untangle_events += 1;
+  result.untangled_vertices += u.moved_vertices;
+  result.untangle_displacement = std::max(result.untangle_displacement, u.max_displacement);
+  return u.mesh.V;
+}
+
+}  // namespace
 
 FitResult fit_template(const geo::Mesh& initial, const FitOptions& options, const geo::Mask* mask,
                        const geo::MatX3d* start, const FitProgress& progress) {
   if (options.iterations < 0) throw InputError("fit: iterations must be >= 0");
   if (options.target_points < 16) throw InputError("fit: at least 16 target points are needed");
+  if (options.coarse_levels < 0) throw InputError("fit: coarse levels must be >= 0");
   const auto t0 = std::chrono::steady_clock::now();
   FitResult result;
   result.frame = geo::CanonicalFrame::of(initial.V);
@@ -25,54 +67,83 @@ FitResult fit_template(const geo::Mesh& initial, const FitOptions& options, cons
   const geo::MatX3d target_normals = geo::sample_normals(canonical_surface, initial.F, target_samples);
   const optim::Target target(target_samples.points.cast<float>(), target_normals.cast<float>());
 
-  const geo::Mesh sphere = geo::icosphere(options.template_level);
-  const optim::MeshStructure structure = optim::MeshStructure::from_faces(sphere.F, static_cast<int>(sphere.V.rows()));
+  const int coarse_levels = start ? 0 : std::min(options.coarse_levels, options.template_level);
+  const int first_level = options.template_level - coarse_levels;
+  const geo::IcosphereHierarchy hierarchy = geo::icosphere_hierarchy(options.template_level);
+  const geo::Mesh& sphere = hierarchy.levels[static_cast<std::size_t>(options.template_level)];
   if (start && (start->rows() != sphere.V.rows() || start->cols() != 3))
     throw InputError("fit: the start positions do not match the template");
-  ad::Parameter<float> V("vertices", (start ? *start : sphere.V).cast<float>());
-
-  std::unique_ptr<optim::Adam<float>> adam;
-  std::unique_ptr<optim::Sgd<float>> sgd;
-  if (options.optimizer == Optimizer::adam) adam = std::make_unique<optim::Adam<float>>(optim::ParameterList<float>{&V}, optim::AdamOptions{.lr = options.learning_rate});
-  else sgd = std::make_unique<optim::Sgd<float>>(optim::ParameterList<float>{&V}, optim::SgdOptions{.lr = options.learning_rate, .momentum = options.momentum});
+  const geo::MatX3d& first_sphere = hierarchy.levels[static_cast<std::size_t>(first_level)].V;
+  ad::Matrix<float> positions =
+      (start ? *start
+             : options.start_shape == FitStart::ellipsoid ? ellipsoid_start(first_sphere, target_samples.points)
+                                                          : first_sphere)
+          .cast<float>();
 
   auto value = [](const ad::Tensor<float>& t) { return t.valid() ? static_cast<double>(t.item()) : 0.0; };
   auto snapshot = [&](int iteration, const optim::ObjectiveTerms& terms) {
-    FitLogRow row{iteration, value(terms.total), value(terms.chamfer), value(terms.edge), value(terms.laplacian),
-                  value(terms.normal), -1};
-    return row;
+    return FitLogRow{iteration, value(terms.total), value(terms.chamfer), value(terms.edge), value(terms.laplacian),
+                     value(terms.normal), -1};
   };
-  auto world_mesh = [&](const ad::Matrix<float>& C) {
-    return geo::Mesh{result.frame.to_world(C.cast<double>()), sphere.F};
+  auto world_mesh = [&](const ad::Matrix<float>& C, const geo::MatX3i& F) {
+    return geo::Mesh{result.frame.to_world(C.cast<double>()), F};
   };
 
+  const std::vector<int> budget = level_budget(options.iterations, coarse_levels + 1);
   ad::Tape<float> tape;
-  for (int it = 0; it < options.iterations; ++it) {
-    tape.clear();
-    const optim::ObjectiveTerms terms =
-        optim::evaluate_objective(tape.leaf(V), structure, target, options.objective, rng);
-    V.zero_grad();
-    tape.backward(terms.total);
-    if (options.log_every > 0 && it % options.log_every == 0) {
-      FitLogRow row = snapshot(it, terms);
-      if (mask) row.dsc = geo::dice_against_mask(world_mesh(V.value), *mask);
-      result.log.push_back(row);
+  int it = 0;
+  for (int level = first_level; level <= options.template_level; ++level) {
+    const geo::MatX3i& F = hierarchy.levels[static_cast<std::size_t>(level)].F;
+    if (level > first_level) {  // subdivide the fitted coarse mesh
+      const auto& parents = hierarchy.parents[static_cast<std::size_t>(level - 1)];
+      ad::Matrix<float> fine(static_cast<Eigen::Index>(parents.size()), 3);
+      for (std::size_t v = 0; v < parents.size(); ++v)
+        fine.row(static_cast<Eigen::Index>(v)) = 0.5f * (positions.row(parents[v][0]) + positions.row(parents[v][1]));
+      positions = std::move(fine);
     }
-    if (progress) progress(it, value(terms.total));
-    if (adam) adam->step();
-    else sgd->step();
+    const optim::MeshStructure structure = optim::MeshStructure::from_faces(F, static_cast<int>(positions.rows()));
+    ad::Parameter<float> V("vertices", positions);
+    std::unique_ptr<optim::Adam<float>> adam;
+    std::unique_ptr<optim::Sgd<float>> sgd;
+    if (options.optimizer == Optimizer::adam)
+      adam = std::make_unique<optim::Adam<float>>(optim::ParameterList<float>{&V}, optim::AdamOptions{.lr = options.learning_rate});
+    else
+      sgd = std::make_unique<optim::Sgd<float>>(optim::ParameterList<float>{&V},
+                                                optim::SgdOptions{.lr = options.learning_rate, .momentum = options.momentum});
+    const int end = it + budget[static_cast<std::size_t>(level - first_level)];
+    for (; it < end; ++it) {
+      tape.clear();
+      const optim::ObjectiveTerms terms = optim::evaluate_objective(tape.leaf(V), structure, target, options.objective, rng);
+      V.zero_grad();
+      tape.backward(terms.total);
+      if (options.log_every > 0 && it % options.log_every == 0) {
+        FitLogRow row = snapshot(it, terms);
+        if (mask) row.dsc = geo::dice_against_mask(world_mesh(V.value, F), *mask);
+        result.log.push_back(row);
+      }
+      if (progress) progress(it, value(terms.total));
+      if (adam) adam->step();
+      else sgd->step();
+      if (options.untangle && options.untangle_every > 0 && (it + 1) % options.untangle_every == 0 && it + 1 < end)
+        V.value = untangle(geo::Mesh{V.value.cast<double>(), F}, result).cast<float>();
+    }
+    if (level == options.template_level) {  // the objective at the final positions
+      tape.clear();
+      ad::NoGradGuard no_grad(tape);
+      const optim::ObjectiveTerms terms = optim::evaluate_objective(tape.leaf(V), structure, target, options.objective, rng);
+      result.final_terms = snapshot(options.iterations, terms);
+    }
+    positions = V.value;
   }
-  // The objective at the final positions.
-  {
-    tape.clear();
-    ad::NoGradGuard no_grad(tape);
-    const optim::ObjectiveTerms terms = optim::evaluate_objective(tape.leaf(V), structure, target, options.objective, rng);
-    result.final_terms = snapshot(options.iterations, terms);
-    if (mask) result.final_terms.dsc = geo::dice_against_mask(world_mesh(V.value), *mask);
-    if (options.log_every > 0) result.log.push_back(result.final_terms);
-  }
-  result.canonical = geo::Mesh{V.value.cast<double>(), sphere.F};
-  result.mesh = world_mesh(V.value);
+
+  geo::Mesh canonical{positions.cast<double>(), sphere.F};
+  if (options.untangle) canonical.V = untangle(canonical, result);
+  result.self_intersections = static_cast<int>(geo::self_intersections(canonical).size());
+  if (!options.untangle) result.self_intersections_fitted = result.self_intersections;
+  result.canonical = canonical;
+  result.mesh = geo::Mesh{result.frame.to_world(canonical.V), sphere.F};
+  if (mask) result.final_terms.dsc = geo::dice_against_mask(result.mesh, *mask);
+  if (options.log_every > 0) result.log.push_back(result.final_terms);
   result.iterations = options.iterations;
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return result;

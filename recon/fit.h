@@ -12,10 +12,18 @@
 #include "geometry/image.h"
 #include "geometry/mesh.h"
 #include "optim/objective.h"
+#include "recon/initial_surface.h"
 
 namespace pm::recon {
 
 enum class Optimizer { adam, sgd_momentum };
+
+// The shape the template starts from (cold start, canonical frame).
+//   sphere     the unit icosphere (the paper)
+//   ellipsoid  the icosphere stretched along the principal axes of the initial surface and moved
+//              to its centroid (semi-axes sqrt(3 lambda_k), lambda_k the eigenvalues of the
+//              covariance of the target points: exact for an ellipsoidal organ)
+enum class FitStart { sphere, ellipsoid };
 
 // The fit's objective: the paper's terms and weights except the Laplacian weight, raised from
 // 0.1 to 2. Measured on the AMOS bladder and uterus and the MSD prostate masks (1000 Adam steps,
@@ -28,6 +36,14 @@ inline optim::ObjectiveOptions default_fit_objective() {
   return o;
 }
 
+// The initial surface the template is fitted to: the shape-based slice interpolation of the mask
+// rather than its plain marching cubes. Measured with bench/bench_fidelity (real atlas meshes as
+// sagittal 5 mm x 0.7 mm masks, 1000 iterations, mean symmetric distance to the true surface):
+// bladder 0.333 -> 0.221 mm, uterus 0.525 -> 0.373 mm, rectum 0.637 -> 0.495 mm, native DSC
+// 0.992/0.973/0.983 -> 0.994/0.975/0.983; the staircase of plain marching cubes is what the
+// chamfer term otherwise reproduces. Plain marching cubes stays selectable.
+inline constexpr SurfaceMethod default_fit_target = SurfaceMethod::slice_interpolation;
+
 struct FitOptions {
   int iterations = 1000;
   int template_level = 4;      // icosphere level: 2562 vertices at 4
@@ -38,6 +54,21 @@ struct FitOptions {
   double momentum = 0.9;        // SGD only
   std::uint64_t seed = 0;
   int log_every = 0;            // > 0: record the terms (and DSC vs the mask) every k iterations
+  // Start and schedule (beyond the paper, which starts from the unit sphere at the fine level).
+  // Coarse-to-fine: fit the icosphere `coarse_levels` levels below template_level first, then
+  // subdivide (new vertices at the midpoints of their parents) and go on. The fine level gets
+  // half the iterations, the coarse levels share the rest equally. Both are ignored with a hot
+  // start. Chosen for robustness: on the HRA uterus as a sagittal mask (tests/recon/test_fit.cpp)
+  // the sphere start folds the surface 19 times over the run (6172 face pairs untangled; mean
+  // distance to the truth 0.562 mm, native DSC 0.960), the ellipsoid + 2 coarse levels 14 times
+  // (928 pairs; 0.483 mm, 0.971); elsewhere the two agree within 0.01 mm (bench/bench_fidelity).
+  FitStart start_shape = FitStart::ellipsoid;
+  int coarse_levels = 2;
+  // Self-intersections: every `untangle_every` iterations (0: never during the run) and at the
+  // end, intersecting face pairs are looked for and smoothed away locally (geo::untangle); a
+  // fold caught early is small, and the optimiser then goes on from the opened surface.
+  bool untangle = true;
+  int untangle_every = 50;
 };
 
 struct FitLogRow {
@@ -53,6 +84,11 @@ struct FitResult {
   std::vector<FitLogRow> log;
   FitLogRow final_terms;
   int iterations = 0;
+  int self_intersections_fitted = 0;   // face pairs found over the run (during it and at the end)
+  int self_intersections = 0;          // face pairs left in the result (0: none)
+  int untangle_events = 0;             // times untangling was needed
+  int untangled_vertices = 0;          // vertex moves of untangling, summed over the events
+  double untangle_displacement = 0;    // largest move of one untangling, canonical units
   double seconds = 0;
 };
 
@@ -61,7 +97,9 @@ using FitProgress = std::function<void(int, double)>;
 
 // initial  the organ's initial surface in world mm (marching cubes or interpolated)
 // mask     the mask it came from, for DSC logging (may be nullptr)
-// start    optional canonical start positions for the template (hot start), #V x 3
+// start    optional canonical start positions for the template (hot start), #V x 3; it replaces
+//          start_shape and coarse_levels
+// The final objective terms (final_terms) are those of the optimiser's result, before untangling.
 FitResult fit_template(const geo::Mesh& initial, const FitOptions& options, const geo::Mask* mask = nullptr,
                        const geo::MatX3d* start = nullptr, const FitProgress& progress = {});
 

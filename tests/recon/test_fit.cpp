@@ -6,6 +6,9 @@
 #include "geometry/mesh_checks.h"
 #include "recon/fit.h"
 #include "recon/initial_surface.h"
+#include "geometry/io/mesh_io.h"
+#include "geometry/metrics.h"
+#include "tests/support/run.h"
 #include "tests/support/sagittal.h"
 
 using namespace pm;
@@ -48,4 +51,63 @@ TEST_CASE("cold-start fit: closed genus-0 template on the organ, loss falls, det
   recon::FitOptions negative;
   negative.iterations = -1;
   CHECK_THROWS_AS(recon::fit_template(initial.mesh, negative), InputError);
+}
+
+TEST_CASE("cold-start fit: an ellipsoid start sits on an ellipsoidal organ, coarse-to-fine ends on the fine template") {
+  const geo::Mask mask = ellipsoid_mask();
+  const recon::InitialSurface initial = recon::initial_surface(mask, "ellipsoid");
+  recon::FitOptions start_only;
+  start_only.iterations = 0;
+  start_only.start_shape = recon::FitStart::sphere;
+  start_only.coarse_levels = 0;
+  start_only.template_level = 3;
+  const double sphere_chamfer = recon::fit_template(initial.mesh, start_only).final_terms.chamfer;
+  start_only.start_shape = recon::FitStart::ellipsoid;
+  const recon::FitResult ellipsoid = recon::fit_template(initial.mesh, start_only, &initial.mask);
+  CHECK(ellipsoid.final_terms.chamfer < 0.1 * sphere_chamfer);
+  CHECK(ellipsoid.final_terms.dsc > 0.85);  // before a single step
+
+  recon::FitOptions coarse;
+  coarse.iterations = 150;
+  coarse.template_level = 3;
+  coarse.coarse_levels = 2;
+  coarse.log_every = 1;
+  const recon::FitResult fit = recon::fit_template(initial.mesh, coarse, &initial.mask);
+  CHECK(fit.mesh.V.rows() == geo::icosphere(3).V.rows());
+  CHECK(fit.mesh.F == geo::icosphere(3).F);
+  REQUIRE(fit.log.size() == 151);  // every iteration once over the levels, then the final row
+  for (std::size_t k = 0; k + 1 < fit.log.size(); ++k) CHECK(fit.log[k].iteration == static_cast<int>(k));
+  CHECK(geo::check_mesh(fit.mesh).fe_ready());
+  CHECK(fit.final_terms.dsc > 0.9);
+  recon::FitOptions bad;
+  bad.coarse_levels = -1;
+  CHECK_THROWS_AS(recon::fit_template(initial.mesh, bad), InputError);
+}
+
+TEST_CASE("cold-start fit on real organs: closer to the true surface than marching cubes, untangled, mask-consistent") {
+  // The atlas meshes as sagittal MRI masks (5 mm x 0.7 mm); the bounds are looser than the
+  // bench's table (bench/bench_fidelity.cpp).
+  for (const std::string name : {"hra_male_bladder", "hra_female_uterus"}) {
+    CAPTURE(name);
+    const geo::Mesh truth = geo::read_mesh(test::shared_data("real/meshes/" + name + ".stl"));
+    const geo::Mask mask = test::sagittal_mask(truth);
+    recon::InitialSurfaceOptions mc_options, target_options;
+    target_options.method = recon::default_fit_target;
+    const recon::InitialSurface mc = recon::initial_surface(mask, name, mc_options);
+    const recon::InitialSurface target = recon::initial_surface(mask, name, target_options);
+    recon::FitOptions options;
+    const recon::FitResult fit = recon::fit_template(target.mesh, options, &target.mask);
+    Rng rng(1), rng_mc(1);
+    const double fit_distance = geo::surface_distances(fit.mesh, truth, 20000, rng).mean_symmetric;
+    const double mc_distance = geo::surface_distances(mc.mesh, truth, 20000, rng_mc).mean_symmetric;
+    MESSAGE(name << ": fit " << fit_distance << " mm, marching cubes " << mc_distance << " mm, native DSC "
+                 << fit.final_terms.dsc << ", untangled " << fit.self_intersections_fitted << " pairs");
+    CHECK(fit_distance < (name == "hra_male_bladder" ? 0.8 : 1.0) * mc_distance);
+    CHECK(fit.final_terms.dsc >= 0.96);
+    if (name == "hra_female_uterus") CHECK(fit.self_intersections_fitted > 0);  // so that untangling is exercised
+    CHECK(fit.self_intersections == 0);
+    const geo::MeshReport report = geo::check_mesh(fit.mesh);
+    INFO(report.summary());
+    CHECK(report.fe_ready());
+  }
 }
