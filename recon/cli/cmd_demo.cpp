@@ -44,7 +44,7 @@ int run_demo(int argc, char** argv) {
         {"marching_cubes", recon::SurfaceMethod::marching_cubes, geo::Smoother::none, false},
         {"marching_cubes_taubin", recon::SurfaceMethod::marching_cubes, geo::Smoother::taubin, false},
         {"slice_interpolation", recon::SurfaceMethod::slice_interpolation, geo::Smoother::none, false},
-        {"template_fit", recon::SurfaceMethod::marching_cubes, geo::Smoother::none, true},
+        {"template_fit", recon::default_fit_target, geo::Smoother::none, true},
     };
     std::vector<std::string> outputs;
     for (const auto& v : variants) outputs.push_back((fs::path(out_dir) / (std::string(v.name) + ".stl")).string());

@@ -36,13 +36,15 @@ std::string convergence_csv(const std::vector<std::pair<std::string, recon::FitR
 int run_fit(int argc, char** argv) {
   return run_guarded("fit", [&] {
     std::vector<std::string> inputs;
-    std::string label, labels, output, out_dir, log_path, json_path, optimizer = "adam";
+    std::string label, labels, output, out_dir, log_path, json_path, optimizer = "adam", start_shape = "ellipsoid",
+                target_surface = "interpolated";
     recon::FitOptions options;
     int threads = 0, log_every = 10;
-    bool interpolate = false, strict = false, force = false;
+    bool strict = false, force = false, no_untangle = false;
     ArgParser args("fit",
-                   "Cold-start reconstruction: deforms an icosphere template onto each organ's initial surface\n"
-                   "(marching cubes of the cleaned mask, or its slice interpolation) by minimising chamfer +\n"
+                   "Cold-start reconstruction: deforms an icosphere template (stretched along the organ's principal\n"
+                   "axes, coarse levels first) onto each organ's initial surface\n"
+                   "(the shape-based slice interpolation of the cleaned mask, or its marching cubes) by minimising chamfer +\n"
                    "1.0 edge + 0.1 Laplacian + 0.01 normal in the canonical frame, then maps it back to world mm.");
     args.positional("MASK", "label map (.nii / .nii.gz)", &inputs);
     args.option("label", 0, "N[,M...]", "one organ made of these labels", &label);
@@ -57,7 +59,14 @@ int run_fit(int argc, char** argv) {
     args.option("laplacian-weight", 0, "W", "weight of the Laplacian term (beta; the paper uses 0.1)", &w.laplacian);
     args.option("normal-weight", 0, "W", "weight of the normal term (gamma)", &w.normal);
     args.option("consistency-weight", 0, "W", "weight of the normal-consistency regulariser", &w.normal_consistency);
-    args.flag("interpolate", "fit the slice-interpolated initial surface instead of plain marching cubes", &interpolate);
+    args.option("start", 0, "SHAPE", "sphere, or ellipsoid (the template stretched along the organ's principal axes)",
+                &start_shape);
+    args.option("coarse-levels", 0, "N", "fit N coarser icosphere levels first (coarse-to-fine)", &options.coarse_levels);
+    args.flag("no-untangle", "keep self-intersections the optimiser left (default: smooth them away locally)",
+              &no_untangle);
+    args.option("target", 0, "SURFACE",
+                "initial surface fitted: interpolated (shape-based slice interpolation) or mc (marching cubes)",
+                &target_surface);
     args.option("output", 'o', "OUT", "surface file for a single organ (.stl, .obj, .ply, .off, .vtk)", &output);
     args.option("out-dir", 0, "DIR", "directory for one NAME.stl per organ", &out_dir);
     args.option("log", 0, "FILE", "convergence log as CSV (terms and DSC vs the mask)", &log_path);
@@ -71,7 +80,12 @@ int run_fit(int argc, char** argv) {
     if (optimizer == "adam") options.optimizer = recon::Optimizer::adam;
     else if (optimizer == "sgd") options.optimizer = recon::Optimizer::sgd_momentum;
     else throw UsageError("--optimizer: expected adam or sgd, got '" + optimizer + "'");
+    if (start_shape == "sphere") options.start_shape = recon::FitStart::sphere;
+    else if (start_shape == "ellipsoid") options.start_shape = recon::FitStart::ellipsoid;
+    else throw UsageError("--start: expected sphere or ellipsoid, got '" + start_shape + "'");
+    options.untangle = !no_untangle;
     if (options.iterations < 0) throw UsageError("--iterations must be >= 0");
+    if (options.coarse_levels < 0) throw UsageError("--coarse-levels must be >= 0");
     if (options.template_level < 1 || options.template_level > 6) throw UsageError("--template-level must be 1..6");
     if (output.empty() == out_dir.empty()) throw UsageError("give exactly one of -o OUT or --out-dir DIR");
     if (!output.empty() && organs.size() != 1) throw UsageError("-o takes one organ; use --out-dir for several");
@@ -88,7 +102,9 @@ int run_fit(int argc, char** argv) {
     const std::string& mask_path = inputs[0];
     const geo::LabelMap label_map = geo::read_label_map(mask_path);
     recon::InitialSurfaceOptions surface_options;
-    surface_options.method = interpolate ? recon::SurfaceMethod::slice_interpolation : recon::SurfaceMethod::marching_cubes;
+    if (target_surface == "interpolated") surface_options.method = recon::SurfaceMethod::slice_interpolation;
+    else if (target_surface == "mc") surface_options.method = recon::SurfaceMethod::marching_cubes;
+    else throw UsageError("--target: expected interpolated or mc, got '" + target_surface + "'");
     surface_options.strict = strict;
     const bool terminal = stderr_is_terminal();
     std::vector<std::pair<std::string, recon::FitResult>> fits;
@@ -109,6 +125,11 @@ int run_fit(int argc, char** argv) {
       recon::FitResult fit = recon::fit_template(initial.mesh, options, &initial.mask, nullptr, progress);
       if (terminal) std::fprintf(stderr, "\r%*s\r", 70, "");
       const recon::SurfaceFacts facts = recon::surface_facts(fit.mesh, initial.mask);
+      if (fit.untangle_events > 0)
+        std::cerr << "pelvimesh fit: " << organ.name << ": warning: the optimiser folded the surface; untangled "
+                  << fit.self_intersections_fitted << " self-intersecting face pairs in " << fit.untangle_events
+                  << " round(s), moving vertices by at most " << fit.untangle_displacement / fit.frame.scale << " mm; "
+                  << fit.self_intersections << " pairs left\n";
       if (!facts.report.fe_ready())
         std::cerr << "pelvimesh fit: " << organ.name << ": warning: the result is not FE-ready: " << facts.report.summary()
                   << "\n";
@@ -123,6 +144,9 @@ int run_fit(int argc, char** argv) {
       j["final_loss"] = fit.final_terms.total;
       j["final_chamfer"] = fit.final_terms.chamfer;
       j["seconds"] = fit.seconds;
+      j["self_intersections_fitted"] = fit.self_intersections_fitted;
+      j["untangle_events"] = fit.untangle_events;
+      j["self_intersections"] = fit.self_intersections;
       Json warnings = Json::array();
       for (const auto& w : initial.warnings) warnings.push_back(w);
       j["warnings"] = warnings;
