@@ -2,6 +2,7 @@
 #include "recon/tetra/tet_mesh.h"
 
 #include <algorithm>
+#include <chrono>
 #include <sstream>
 
 #include "common/error.h"
@@ -82,19 +83,57 @@ void check_surfaces_for_meshing(const std::vector<geo::Mesh>& surfaces, const st
     }
 }
 
-TetMesh tetrahedralize(const std::vector<geo::Mesh>& surfaces, const TetraOptions& options) {
-  if (!options.names.empty() && options.names.size() != surfaces.size())
+TetMesh tetrahedralize(const std::vector<geo::Mesh>& input, const TetraOptions& options, TetraLog* log) {
+  if (!options.names.empty() && options.names.size() != input.size())
     throw InputError("tetrahedralize: " + std::to_string(options.names.size()) + " names for " +
-                     std::to_string(surfaces.size()) + " surfaces");
-  check_surfaces_for_meshing(surfaces, options.names);
+                     std::to_string(input.size()) + " surfaces");
+  TetraLog local_log;
+  TetraLog& out_log = log ? *log : local_log;
+  out_log = TetraLog{};
+  using Clock = std::chrono::steady_clock;
+  auto since = [](Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); };
+  std::vector<geo::Mesh> surfaces = input;
+  auto t0 = Clock::now();
+  if (!options.prepare_surfaces) {
+    check_surfaces_for_meshing(surfaces, options.names);
+  } else {
+    bool input_ok = true;
+    std::string failure;
+    try {
+      check_surfaces_for_meshing(surfaces, options.names);
+    } catch (const InputError& e) {
+      input_ok = false;
+      failure = e.what();
+    }
+    out_log.surfaces.resize(surfaces.size());
+    for (std::size_t s = 0; s < surfaces.size(); ++s)
+      surfaces[s] = prepare_surface(input[s], options.surface_prep, &out_log.surfaces[s]);
+    try {
+      check_surfaces_for_meshing(surfaces, options.names);
+    } catch (const InputError& e) {
+      // The prepared surfaces of valid inputs are valid one by one (prepare_surface reverts
+      // otherwise); two surfaces close together may touch after the relaxation: use the inputs.
+      if (!input_ok) throw InputError(failure);
+      surfaces = input;
+      for (auto& r : out_log.surfaces) r = SurfacePrepReport{}, r.reverted = true;
+    }
+  }
+  out_log.seconds_prep = since(t0);
   GmshMeshOptions g;
   g.element_size = options.element_size;
   g.algorithm_3d = static_cast<int>(options.algorithm);
   g.verbose = options.verbose;
   g.optimize_threshold = options.optimize_threshold;
   g.extra_passes = options.extra_passes;
+  t0 = Clock::now();
   TetMesh mesh = gmsh_mesh_volumes(surfaces, g);
-  for (std::size_t s = 0; s < surfaces.size(); ++s)
+  out_log.seconds_gmsh = since(t0);
+  if (options.improve) {
+    t0 = Clock::now();
+    out_log.improve = improve_tets(mesh, options.tet_improve);
+    out_log.seconds_improve = since(t0);
+  }
+  for (std::size_t s = 0; s < input.size(); ++s)
     mesh.region_names.push_back(s < options.names.size() ? options.names[s] : "organ_" + std::to_string(s + 1));
   return mesh;
 }

@@ -17,6 +17,8 @@
 #include <vector>
 
 #include "geometry/mesh.h"
+#include "recon/tetra/surface_prep.h"
+#include "recon/tetra/tet_improve.h"
 
 namespace pm::tetra {
 
@@ -38,9 +40,24 @@ struct TetraOptions {
   int extra_passes = 0;             // extra Gmsh optimiser + Relocate3D passes after meshing
   std::vector<std::string> names;  // one per surface; empty: "organ_1", "organ_2", ...
   bool verbose = false;             // Gmsh console output on stdout
+  bool prepare_surfaces = true;     // surface_prep.h on every surface before Gmsh
+  SurfacePrepOptions surface_prep;
+  bool improve = true;              // tet_improve.h on the Gmsh mesh
+  TetImproveOptions tet_improve;
 };
 
-TetMesh tetrahedralize(const std::vector<geo::Mesh>& surfaces, const TetraOptions& options = {});
+// What the two improvement stages did (for the quality report).
+struct TetraLog {
+  std::vector<SurfacePrepReport> surfaces;  // one per surface when prepare_surfaces
+  TetImproveStats improve;                  // when improve
+  double seconds_gmsh = 0.0, seconds_prep = 0.0, seconds_improve = 0.0;
+};
+
+// With prepare_surfaces, a surface that fails the checks is prepared and checked again (the
+// relaxation can undo small self-intersections); the original failure is thrown if it still
+// fails. Otherwise surfaces are checked as given, then prepared.
+TetMesh tetrahedralize(const std::vector<geo::Mesh>& surfaces, const TetraOptions& options = {},
+                       TetraLog* log = nullptr);
 
 // Checks done by tetrahedralize before Gmsh; throws InputError on the first failure.
 void check_surfaces_for_meshing(const std::vector<geo::Mesh>& surfaces, const std::vector<std::string>& names);

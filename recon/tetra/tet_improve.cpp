@@ -1,0 +1,382 @@
+// Flips and interior-node smoothing that raise the lowest SICN: see tet_improve.h.
+#include "recon/tetra/tet_improve.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+#include "common/error.h"
+#include "recon/tetra/tet_mesh.h"
+#include "recon/tetra/tet_quality.h"
+
+namespace pm::tetra {
+
+namespace {
+
+using Tet = std::array<int, 4>;
+constexpr double kMinGain = 1e-6;  // an operation must raise the local minimum by at least this
+
+// The mutable mesh: tets with a liveness flag, node -> incident live tets, cached SICN.
+class Work {
+public:
+  explicit Work(TetMesh& mesh) : V_(mesh.V), node_tets_(static_cast<std::size_t>(mesh.V.rows())) {
+    const Eigen::Index n = mesh.T.rows();
+    for (Eigen::Index t = 0; t < n; ++t) {
+      Tet tet;
+      for (int k = 0; k < 4; ++k) {
+        tet[k] = mesh.T(t, k);
+        if (tet[k] < 0 || tet[k] >= V_.rows()) throw InputError("improve_tets: tet index out of range");
+      }
+      add(tet, mesh.region.empty() ? 0 : mesh.region[t]);
+    }
+    mark_boundary();
+  }
+
+  double sicn(const Tet& t) const {
+    return tet_quality(V_.row(t[0]).transpose(), V_.row(t[1]).transpose(), V_.row(t[2]).transpose(),
+                       V_.row(t[3]).transpose()).sicn;
+  }
+  int add(const Tet& t, int region) {
+    const int id = static_cast<int>(tets_.size());
+    tets_.push_back(t);
+    region_.push_back(region);
+    alive_.push_back(1);
+    quality_.push_back(sicn(t));
+    for (int v : t) node_tets_[v].push_back(id);
+    return id;
+  }
+  void kill(int id) {
+    alive_[id] = 0;
+    for (int v : tets_[id]) {
+      auto& list = node_tets_[v];
+      list.erase(std::find(list.begin(), list.end(), id));
+    }
+  }
+
+  // Faces of exactly one tet are the boundary; their nodes are fixed.
+  void mark_boundary() {
+    std::vector<std::array<int, 3>> faces;
+    for (const Tet& t : tets_)
+      for (int skip = 0; skip < 4; ++skip) {
+        std::array<int, 3> f;
+        int m = 0;
+        for (int k = 0; k < 4; ++k)
+          if (k != skip) f[m++] = t[k];
+        std::sort(f.begin(), f.end());
+        faces.push_back(f);
+      }
+    std::sort(faces.begin(), faces.end());
+    fixed_.assign(V_.rows(), 0);
+    for (std::size_t i = 0; i < faces.size();) {
+      std::size_t j = i;
+      while (j < faces.size() && faces[j] == faces[i]) ++j;
+      if (j - i == 1)
+        for (int v : faces[i]) fixed_[v] = 1;
+      i = j;
+    }
+  }
+
+  // Live tets holding all of `nodes`, ascending.
+  std::vector<int> tets_with(std::initializer_list<int> nodes) const {
+    std::vector<int> out;
+    for (int id : node_tets_[*nodes.begin()]) {
+      bool all = true;
+      for (int v : nodes) all = all && std::find(tets_[id].begin(), tets_[id].end(), v) != tets_[id].end();
+      if (all) out.push_back(id);
+    }
+    std::sort(out.begin(), out.end());
+    return out;
+  }
+
+  geo::MatX3d& V_;
+  std::vector<Tet> tets_;
+  std::vector<int> region_;
+  std::vector<char> alive_;
+  std::vector<double> quality_;
+  std::vector<std::vector<int>> node_tets_;
+  std::vector<char> fixed_;
+};
+
+struct Candidate {
+  double quality = -std::numeric_limits<double>::infinity();
+  std::vector<int> removed;
+  std::vector<Tet> added;
+};
+
+bool one_region(const Work& w, const std::vector<int>& ids) {
+  for (int id : ids)
+    if (w.region_[id] != w.region_[ids[0]]) return false;
+  return true;
+}
+
+double min_quality(const Work& w, const std::vector<int>& ids) {
+  double q = std::numeric_limits<double>::infinity();
+  for (int id : ids) q = std::min(q, w.quality_[id]);
+  return q;
+}
+
+// Edge removal of interior edge (a, b): the ring r of tets (a, b, r_i, r_i+1) around it is
+// retriangulated (best min-SICN triangulation of the ring polygon, dynamic programming), each
+// ring triangle (r_i, r_k, r_j) giving tets (r_i, r_k, r_j, b) and (r_j, r_k, r_i, a).
+Candidate edge_removal(const Work& w, int a, int b, int max_ring) {
+  Candidate c;
+  const std::vector<int> ids = w.tets_with({a, b});
+  const int n = static_cast<int>(ids.size());
+  if (n < 3 || n > max_ring || !one_region(w, ids)) return c;
+  // Each tet (a, b, x, y) positively oriented gives the ring step x -> y.
+  std::vector<std::array<int, 2>> steps;
+  for (int id : ids) {
+    std::array<int, 2> rest;
+    int m = 0;
+    for (int v : w.tets_[id])
+      if (v != a && v != b) rest[m++] = v;
+    const Tet probe{a, b, rest[0], rest[1]};
+    if (w.sicn(probe) < 0) std::swap(rest[0], rest[1]);
+    steps.push_back(rest);
+  }
+  std::vector<int> ring{steps[0][0]};
+  for (int i = 0; i < n; ++i) {
+    const auto it = std::find_if(steps.begin(), steps.end(), [&](const auto& s) { return s[0] == ring.back(); });
+    if (it == steps.end()) return c;  // open ring: a boundary edge
+    ring.push_back((*it)[1]);
+  }
+  if (ring.back() != ring.front()) return c;
+  ring.pop_back();
+  std::vector<int> sorted_ring = ring;
+  std::sort(sorted_ring.begin(), sorted_ring.end());
+  if (std::adjacent_find(sorted_ring.begin(), sorted_ring.end()) != sorted_ring.end()) return c;
+
+  const double inf = std::numeric_limits<double>::infinity();
+  auto pair_quality = [&](int i, int k, int j) {
+    return std::min(w.sicn({ring[i], ring[k], ring[j], b}), w.sicn({ring[j], ring[k], ring[i], a}));
+  };
+  std::vector<std::vector<double>> best(n, std::vector<double>(n, inf));
+  std::vector<std::vector<int>> split(n, std::vector<int>(n, -1));
+  for (int len = 2; len < n; ++len)
+    for (int i = 0; i + len < n; ++i) {
+      const int j = i + len;
+      best[i][j] = -inf;
+      for (int k = i + 1; k < j; ++k) {
+        const double q = std::min({best[i][k], best[k][j], pair_quality(i, k, j)});
+        if (q > best[i][j]) {
+          best[i][j] = q;
+          split[i][j] = k;
+        }
+      }
+    }
+  c.quality = best[0][n - 1];
+  c.removed = ids;
+  std::vector<std::array<int, 2>> stack{{0, n - 1}};
+  while (!stack.empty()) {
+    const auto [i, j] = stack.back();
+    stack.pop_back();
+    if (j - i < 2) continue;
+    const int k = split[i][j];
+    c.added.push_back({ring[i], ring[k], ring[j], b});
+    c.added.push_back({ring[j], ring[k], ring[i], a});
+    stack.push_back({i, k});
+    stack.push_back({k, j});
+  }
+  return c;
+}
+
+// 2-3 flip of the interior face of tet `id` opposite its node `skip`: tets (f, d) and (f, e)
+// become (e, d, f0, f1), (e, d, f1, f2), (e, d, f2, f0).
+Candidate flip_23(const Work& w, int id, int skip) {
+  Candidate c;
+  const Tet& t = w.tets_[id];
+  const int d = t[skip];
+  // Face (f0, f1, f2) oriented so that (f0, f1, f2, d) is positive.
+  std::array<int, 3> f;
+  int m = 0;
+  for (int k = 0; k < 4; ++k)
+    if (k != skip) f[m++] = t[k];
+  if (w.sicn({f[0], f[1], f[2], d}) < 0) std::swap(f[1], f[2]);
+  std::vector<int> ids = w.tets_with({f[0], f[1], f[2]});
+  if (ids.size() != 2) return c;  // a boundary face
+  if (!one_region(w, ids)) return c;
+  const int other = ids[0] == id ? ids[1] : ids[0];
+  int e = -1;
+  for (int v : w.tets_[other])
+    if (v != f[0] && v != f[1] && v != f[2]) e = v;
+  PELVIMESH_ASSERT(e >= 0);
+  if (!w.tets_with({d, e}).empty()) return c;
+  c.removed = {id, other};
+  std::sort(c.removed.begin(), c.removed.end());
+  c.quality = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 3; ++k) {
+    const Tet n{e, d, f[k], f[(k + 1) % 3]};
+    c.quality = std::min(c.quality, w.sicn(n));
+    c.added.push_back(n);
+  }
+  return c;
+}
+
+void apply(Work& w, const Candidate& c, TetImproveStats& stats) {
+  const int region = w.region_[c.removed[0]];
+  for (int id : c.removed) w.kill(id);
+  for (const Tet& t : c.added) w.add(t, region);
+  if (c.removed.size() == 2 && c.added.size() == 3) ++stats.flips_23;
+  else ++stats.edge_removals;
+}
+
+// Tries every flip around live tet `id`; applies the best one if it raises the local minimum.
+bool improve_by_flip(Work& w, int id, const TetImproveOptions& options, TetImproveStats& stats) {
+  Candidate best;
+  const Tet t = w.tets_[id];
+  for (int i = 0; i < 4; ++i)
+    for (int j = i + 1; j < 4; ++j) {
+      Candidate c = edge_removal(w, t[i], t[j], options.max_edge_ring);
+      if (c.quality > best.quality) best = std::move(c);
+    }
+  for (int skip = 0; skip < 4; ++skip) {
+    Candidate c = flip_23(w, id, skip);
+    if (c.quality > best.quality) best = std::move(c);
+  }
+  if (best.removed.empty()) return false;
+  const double before = min_quality(w, best.removed);
+  if (before <= 0.0 || best.quality <= std::max(before, 0.0) + kMinGain) return false;
+  apply(w, best, stats);
+  return true;
+}
+
+// Lowest SICN of node v's star with v at x.
+double star_quality(Work& w, int v, const Eigen::Vector3d& x) {
+  const Eigen::Vector3d saved = w.V_.row(v);
+  w.V_.row(v) = x;
+  double q = std::numeric_limits<double>::infinity();
+  for (int id : w.node_tets_[v]) q = std::min(q, w.sicn(w.tets_[id]));
+  w.V_.row(v) = saved;
+  return q;
+}
+
+// Moves interior node v to raise the lowest SICN of its star: the star's centroid first, then
+// ascent along the (central-difference) gradient of the worst tet with backtracking.
+bool smooth_node(Work& w, int v, const TetImproveOptions& options) {
+  const auto& star = w.node_tets_[v];
+  if (w.fixed_[v] || star.empty()) return false;
+  Eigen::Vector3d x = w.V_.row(v);
+  double q = star_quality(w, v, x);
+  if (q <= 0.0) return false;
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  double length = 0.0;
+  int count = 0;
+  for (int id : star)
+    for (int u : w.tets_[id])
+      if (u != v) {
+        centroid += w.V_.row(u).transpose();
+        length += (w.V_.row(u).transpose() - x).norm();
+        ++count;
+      }
+  centroid /= count;
+  length /= count;
+  bool moved = false;
+  const double qc = star_quality(w, v, centroid);
+  if (qc > q + kMinGain) {
+    x = centroid;
+    q = qc;
+    moved = true;
+  }
+  const double h = 1e-4 * length;
+  for (int step = 0; step < options.smoothing_steps; ++step) {
+    int worst = -1;
+    double worst_q = std::numeric_limits<double>::infinity();
+    w.V_.row(v) = x;
+    for (int id : star) {
+      const double s = w.sicn(w.tets_[id]);
+      if (s < worst_q) worst_q = s, worst = id;
+    }
+    Eigen::Vector3d g;
+    for (int k = 0; k < 3; ++k) {
+      w.V_(v, k) = x(k) + h;
+      const double up = w.sicn(w.tets_[worst]);
+      w.V_(v, k) = x(k) - h;
+      const double down = w.sicn(w.tets_[worst]);
+      w.V_(v, k) = x(k);
+      g(k) = (up - down) / (2 * h);
+    }
+    if (!(g.norm() > 0.0)) break;
+    g.normalize();
+    bool improved = false;
+    for (double alpha = 0.2 * length; alpha > 1e-3 * length; alpha *= 0.5) {
+      const Eigen::Vector3d y = x + alpha * g;
+      const double qy = star_quality(w, v, y);
+      if (qy > q + kMinGain) {
+        x = y;
+        q = qy;
+        improved = moved = true;
+        break;
+      }
+    }
+    if (!improved) break;
+  }
+  w.V_.row(v) = x;
+  if (moved)
+    for (int id : star) {
+      w.quality_[id] = w.sicn(w.tets_[id]);
+      PELVIMESH_ASSERT(w.quality_[id] > 0.0);
+    }
+  return moved;
+}
+
+// Live tets below the target, worst first (ties by index).
+std::vector<int> poor_tets(const Work& w, double target) {
+  std::vector<int> out;
+  for (std::size_t id = 0; id < w.tets_.size(); ++id)
+    if (w.alive_[id] && w.quality_[id] < target) out.push_back(static_cast<int>(id));
+  std::sort(out.begin(), out.end(), [&](int a, int b) {
+    return w.quality_[a] != w.quality_[b] ? w.quality_[a] < w.quality_[b] : a < b;
+  });
+  return out;
+}
+
+double live_min(const Work& w) {
+  double q = std::numeric_limits<double>::infinity();
+  for (std::size_t id = 0; id < w.tets_.size(); ++id)
+    if (w.alive_[id]) q = std::min(q, w.quality_[id]);
+  return q;
+}
+
+}  // namespace
+
+TetImproveStats improve_tets(TetMesh& mesh, const TetImproveOptions& options) {
+  TetImproveStats stats;
+  if (mesh.T.rows() == 0) return stats;
+  if (!mesh.region.empty() && mesh.region.size() != static_cast<std::size_t>(mesh.T.rows()))
+    throw InputError("improve_tets: region must have one entry per tet");
+  Work w(mesh);
+  stats.sicn_min_before = live_min(w);
+  for (int round = 0; round < options.rounds; ++round) {
+    bool changed = false;
+    for (int id : poor_tets(w, options.target_sicn))
+      if (w.alive_[id] && w.quality_[id] < options.target_sicn) changed |= improve_by_flip(w, id, options, stats);
+    std::vector<int> nodes;
+    for (int id : poor_tets(w, options.target_sicn))
+      for (int v : w.tets_[id])
+        if (!w.fixed_[v]) nodes.push_back(v);
+    std::sort(nodes.begin(), nodes.end());
+    nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
+    for (int v : nodes)
+      if (smooth_node(w, v, options)) {
+        ++stats.nodes_moved;
+        changed = true;
+      }
+    ++stats.rounds;
+    if (!changed) break;
+  }
+  stats.sicn_min_after = live_min(w);
+
+  std::vector<int> keep;
+  for (std::size_t id = 0; id < w.tets_.size(); ++id)
+    if (w.alive_[id]) keep.push_back(static_cast<int>(id));
+  mesh.T.resize(static_cast<Eigen::Index>(keep.size()), 4);
+  mesh.region.assign(keep.size(), 0);
+  for (std::size_t i = 0; i < keep.size(); ++i) {
+    for (int k = 0; k < 4; ++k) mesh.T(static_cast<Eigen::Index>(i), k) = w.tets_[keep[i]][k];
+    mesh.region[i] = w.region_[keep[i]];
+  }
+  return stats;
+}
+
+}  // namespace pm::tetra
