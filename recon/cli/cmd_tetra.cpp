@@ -35,7 +35,7 @@ int run_tetra(int argc, char** argv) {
     std::string output, quality_path, algorithm = "delaunay", msh_version = "4.1";
     double size = 0.0, threshold = 0.3;
     int passes = 0;
-    bool force = false, verbose = false;
+    bool force = false, verbose = false, no_surface_prep = false, no_improve = false;
     ArgParser args("tetra",
                    "Fills one or several closed organ surfaces (world mm) with tetrahedra (Gmsh Delaunay or HXT\n"
                    "3D, default optimiser), one named volume per surface (named after the file), after checking\n"
@@ -49,6 +49,8 @@ int run_tetra(int argc, char** argv) {
     args.option("optimize-threshold", 0, "Q", "Gmsh optimises tets with gamma below Q (0..1)", &threshold);
     args.option("passes", 0, "N", "extra Gmsh optimiser + Relocate3D passes", &passes);
     args.option("quality", 0, "FILE", "write the element quality report as JSON", &quality_path);
+    args.flag("no-surface-prep", "mesh the surfaces as given (no flips / tangential relaxation first)", &no_surface_prep);
+    args.flag("no-improve", "keep Gmsh's tets (no flips / smoothing / node insertion afterwards)", &no_improve);
     args.flag("verbose", "show Gmsh's own console output", &verbose);
     args.flag("force", "replace existing output files", &force);
     if (!args.parse(argc, argv, 2)) return 0;
@@ -62,6 +64,8 @@ int run_tetra(int argc, char** argv) {
     options.verbose = verbose;
     options.optimize_threshold = threshold;
     options.extra_passes = passes;
+    options.prepare_surfaces = !no_surface_prep;
+    options.improve = !no_improve;
     tetra::TetWriteOptions write_options;
     write_options.msh_version = parse_msh_version(msh_version);
     check_output(output, inputs, force);
@@ -73,7 +77,8 @@ int run_tetra(int argc, char** argv) {
       options.names.push_back(std::filesystem::path(path).stem().string());
     }
     const auto t0 = std::chrono::steady_clock::now();
-    const tetra::TetMesh mesh = tetra::tetrahedralize(surfaces, options);
+    tetra::TetraLog log;
+    const tetra::TetMesh mesh = tetra::tetrahedralize(surfaces, options, &log);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const tetra::QualityReport report = tetra::quality_report(mesh);
     tetra::write_tet_mesh(output, mesh, write_options);
@@ -90,6 +95,7 @@ int run_tetra(int argc, char** argv) {
       j["algorithm"] = algorithm;
       j["size_mm"] = size;
       j["seconds"] = seconds;
+      j["improvement"] = tetra::to_json(log);
       write_json(quality_path, j);
     }
     return 0;

@@ -241,67 +241,50 @@ bool improve_by_flip(Work& w, int id, const TetImproveOptions& options, TetImpro
   return true;
 }
 
-// Lowest SICN of node v's star with v at x.
-double star_quality(Work& w, int v, const Eigen::Vector3d& x) {
+// Lowest SICN of `tets` (all holding node v) with v at x.
+double star_quality(Work& w, int v, const std::vector<Tet>& tets, const Eigen::Vector3d& x) {
   const Eigen::Vector3d saved = w.V_.row(v);
   w.V_.row(v) = x;
   double q = std::numeric_limits<double>::infinity();
-  for (int id : w.node_tets_[v]) q = std::min(q, w.sicn(w.tets_[id]));
+  for (const Tet& t : tets) q = std::min(q, w.sicn(t));
   w.V_.row(v) = saved;
   return q;
 }
 
-// Moves interior node v to raise the lowest SICN of its star: the star's centroid first, then
-// ascent along the (central-difference) gradient of the worst tet with backtracking.
-bool smooth_node(Work& w, int v, const TetImproveOptions& options) {
-  const auto& star = w.node_tets_[v];
-  if (w.fixed_[v] || star.empty()) return false;
-  Eigen::Vector3d x = w.V_.row(v);
-  double q = star_quality(w, v, x);
-  if (q <= 0.0) return false;
-  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  double length = 0.0;
-  int count = 0;
-  for (int id : star)
-    for (int u : w.tets_[id])
-      if (u != v) {
-        centroid += w.V_.row(u).transpose();
-        length += (w.V_.row(u).transpose() - x).norm();
-        ++count;
-      }
-  centroid /= count;
-  length /= count;
-  bool moved = false;
-  const double qc = star_quality(w, v, centroid);
-  if (qc > q + kMinGain) {
-    x = centroid;
-    q = qc;
-    moved = true;
-  }
+// Ascent of the lowest SICN of `tets` over the position x of node v (central-difference
+// gradient of the worst tet, backtracking from 0.2 `length`); x, q updated. True if moved.
+bool ascend(Work& w, int v, const std::vector<Tet>& tets, double length, int steps, Eigen::Vector3d& x, double& q) {
   const double h = 1e-4 * length;
-  for (int step = 0; step < options.smoothing_steps; ++step) {
-    int worst = -1;
-    double worst_q = std::numeric_limits<double>::infinity();
+  bool moved = false;
+  const Eigen::Vector3d saved = w.V_.row(v);
+  for (int step = 0; step < steps; ++step) {
+    // Direction: the sum of the unit gradients of the tets within 0.02 of the lowest (a plain
+    // worst-tet gradient stalls where two tets tie).
     w.V_.row(v) = x;
-    for (int id : star) {
-      const double s = w.sicn(w.tets_[id]);
-      if (s < worst_q) worst_q = s, worst = id;
+    std::vector<double> values;
+    for (const Tet& t : tets) values.push_back(w.sicn(t));
+    const double lowest = *std::min_element(values.begin(), values.end());
+    Eigen::Vector3d g = Eigen::Vector3d::Zero();
+    for (std::size_t i = 0; i < tets.size(); ++i) {
+      if (values[i] > lowest + 0.02) continue;
+      Eigen::Vector3d gi;
+      for (int k = 0; k < 3; ++k) {
+        w.V_(v, k) = x(k) + h;
+        const double up = w.sicn(tets[i]);
+        w.V_(v, k) = x(k) - h;
+        const double down = w.sicn(tets[i]);
+        w.V_(v, k) = x(k);
+        gi(k) = (up - down) / (2 * h);
+      }
+      if (gi.norm() > 0.0) g += gi.normalized();
     }
-    Eigen::Vector3d g;
-    for (int k = 0; k < 3; ++k) {
-      w.V_(v, k) = x(k) + h;
-      const double up = w.sicn(w.tets_[worst]);
-      w.V_(v, k) = x(k) - h;
-      const double down = w.sicn(w.tets_[worst]);
-      w.V_(v, k) = x(k);
-      g(k) = (up - down) / (2 * h);
-    }
+    w.V_.row(v) = saved;
     if (!(g.norm() > 0.0)) break;
     g.normalize();
     bool improved = false;
     for (double alpha = 0.2 * length; alpha > 1e-3 * length; alpha *= 0.5) {
       const Eigen::Vector3d y = x + alpha * g;
-      const double qy = star_quality(w, v, y);
+      const double qy = star_quality(w, v, tets, y);
       if (qy > q + kMinGain) {
         x = y;
         q = qy;
@@ -311,13 +294,126 @@ bool smooth_node(Work& w, int v, const TetImproveOptions& options) {
     }
     if (!improved) break;
   }
-  w.V_.row(v) = x;
-  if (moved)
-    for (int id : star) {
-      w.quality_[id] = w.sicn(w.tets_[id]);
-      PELVIMESH_ASSERT(w.quality_[id] > 0.0);
-    }
+  w.V_.row(v) = saved;
   return moved;
+}
+
+// Mean distance from x to the other nodes of `tets`, and their centroid.
+double star_length(const Work& w, int v, const std::vector<Tet>& tets, const Eigen::Vector3d& x,
+                   Eigen::Vector3d& centroid) {
+  centroid.setZero();
+  double length = 0.0;
+  int count = 0;
+  for (const Tet& t : tets)
+    for (int u : t)
+      if (u != v) {
+        centroid += w.V_.row(u).transpose();
+        length += (w.V_.row(u).transpose() - x).norm();
+        ++count;
+      }
+  centroid /= count;
+  return length / count;
+}
+
+// Moves interior node v to raise the lowest SICN of its star: the star's centroid first, then
+// ascent.
+bool smooth_node(Work& w, int v, const TetImproveOptions& options) {
+  if (w.fixed_[v] || w.node_tets_[v].empty()) return false;
+  std::vector<Tet> star;
+  for (int id : w.node_tets_[v]) star.push_back(w.tets_[id]);
+  Eigen::Vector3d x = w.V_.row(v);
+  double q = star_quality(w, v, star, x);
+  if (q <= 0.0) return false;
+  Eigen::Vector3d centroid;
+  const double length = star_length(w, v, star, x, centroid);
+  bool moved = false;
+  const double qc = star_quality(w, v, star, centroid);
+  if (qc > q + kMinGain) {
+    x = centroid;
+    q = qc;
+    moved = true;
+  }
+  moved |= ascend(w, v, star, length, options.smoothing_steps, x, q);
+  if (!moved) return false;
+  w.V_.row(v) = x;
+  for (int id : w.node_tets_[v]) {
+    w.quality_[id] = w.sicn(w.tets_[id]);
+    PELVIMESH_ASSERT(w.quality_[id] > 0.0);
+  }
+  return true;
+}
+
+// Node insertion for a tet that flips and smoothing cannot fix (typically all four nodes on
+// the surface): the cavity (the tet and its neighbours across interior faces) is replaced by
+// the star of a new interior node p over the cavity's boundary, p placed by ascent from the
+// cavity's centroid. Applied only if it raises the cavity's lowest SICN.
+bool insert_node(Work& w, int id, const TetImproveOptions& options, TetImproveStats& stats) {
+  std::vector<int> cavity{id};
+  const Tet t = w.tets_[id];
+  for (int skip = 0; skip < 4; ++skip) {
+    std::array<int, 3> f;
+    int m = 0;
+    for (int k = 0; k < 4; ++k)
+      if (k != skip) f[m++] = t[k];
+    for (int other : w.tets_with({f[0], f[1], f[2]}))
+      if (other != id) cavity.push_back(other);
+  }
+  std::sort(cavity.begin(), cavity.end());
+  if (!one_region(w, cavity)) return false;
+  const double before = min_quality(w, cavity);
+  if (before <= 0.0) return false;
+  // Boundary faces of the cavity, oriented as in their tet (the new node replaces the 4th).
+  std::vector<std::array<int, 3>> faces;
+  for (int c : cavity) {
+    const Tet& ct = w.tets_[c];
+    for (int skip = 0; skip < 4; ++skip) {
+      // Face opposite ct[skip] with the orientation that keeps (face, node) positive.
+      static constexpr int kFace[4][3] = {{1, 3, 2}, {0, 2, 3}, {0, 3, 1}, {0, 1, 2}};
+      const std::array<int, 3> f{ct[kFace[skip][0]], ct[kFace[skip][1]], ct[kFace[skip][2]]};
+      bool inner = false;
+      for (int other : w.tets_with({f[0], f[1], f[2]}))
+        inner = inner || (other != c && std::binary_search(cavity.begin(), cavity.end(), other));
+      if (!inner) faces.push_back(f);
+    }
+  }
+  const int p = static_cast<int>(w.V_.rows());
+  std::vector<Tet> star;
+  for (const auto& f : faces) star.push_back({f[0], f[1], f[2], p});
+  w.V_.conservativeResize(p + 1, 3);
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (const auto& f : faces)
+    for (int v : f) centroid += w.V_.row(v).transpose();
+  centroid /= 3.0 * static_cast<double>(faces.size());
+  // Start from the best of points between the tet's centroid and the cavity's.
+  Eigen::Vector3d inner = Eigen::Vector3d::Zero();
+  for (int v : t) inner += w.V_.row(v).transpose() / 4.0;
+  Eigen::Vector3d x = inner;
+  double q = -std::numeric_limits<double>::infinity();
+  for (double s : {0.0, 0.25, 0.5, 0.75, 1.0}) {
+    const Eigen::Vector3d y = inner + s * (centroid - inner);
+    const double qy = star_quality(w, p, star, y);
+    if (qy > q) q = qy, x = y;
+  }
+  bool ok = q > 0.0;
+  if (ok) {
+    Eigen::Vector3d unused;
+    const double length = star_length(w, p, star, x, unused);
+    ascend(w, p, star, length, 4 * options.smoothing_steps, x, q);
+    ok = q > before + kMinGain;
+  }
+
+  if (!ok) {
+    w.V_.conservativeResize(p, 3);
+    return false;
+  }
+  w.V_.row(p) = x;
+  w.node_tets_.emplace_back();
+  w.fixed_.push_back(0);
+  const int region = w.region_[id];
+  for (int c : cavity) w.kill(c);
+  for (const Tet& n : star) w.add(n, region);
+  ++stats.nodes_inserted;
+  return true;
 }
 
 // Live tets below the target, worst first (ties by index).
@@ -351,6 +447,9 @@ TetImproveStats improve_tets(TetMesh& mesh, const TetImproveOptions& options) {
     bool changed = false;
     for (int id : poor_tets(w, options.target_sicn))
       if (w.alive_[id] && w.quality_[id] < options.target_sicn) changed |= improve_by_flip(w, id, options, stats);
+    if (options.insert_nodes)
+      for (int id : poor_tets(w, options.insert_below))
+        if (w.alive_[id] && w.quality_[id] < options.insert_below) changed |= insert_node(w, id, options, stats);
     std::vector<int> nodes;
     for (int id : poor_tets(w, options.target_sicn))
       for (int v : w.tets_[id])

@@ -140,4 +140,34 @@ Json to_json(const QualityReport& r) {
   return j;
 }
 
+Json to_json(const TetraLog& log) {
+  Json j = Json::object();
+  Json surfaces = Json::array();
+  for (const SurfacePrepReport& r : log.surfaces) {
+    Json s = Json::object();
+    s["flips"] = r.flips;
+    s["min_angle_before_deg"] = r.min_angle_before_deg;
+    s["min_angle_after_deg"] = r.min_angle_after_deg;
+    s["max_displacement_mm"] = r.max_displacement;
+    s["hausdorff_mm"] = r.hausdorff;
+    s["volume_change"] = r.volume_change;
+    s["reverted"] = r.reverted;
+    surfaces.push_back(s);
+  }
+  j["surface_prep"] = surfaces;
+  Json t = Json::object();
+  t["rounds"] = log.improve.rounds;
+  t["flips_23"] = log.improve.flips_23;
+  t["edge_removals"] = log.improve.edge_removals;
+  t["nodes_moved"] = log.improve.nodes_moved;
+  t["nodes_inserted"] = log.improve.nodes_inserted;
+  t["sicn_min_before"] = log.improve.sicn_min_before;
+  t["sicn_min_after"] = log.improve.sicn_min_after;
+  j["tet_improve"] = t;
+  j["seconds_prep"] = log.seconds_prep;
+  j["seconds_gmsh"] = log.seconds_gmsh;
+  j["seconds_improve"] = log.seconds_improve;
+  return j;
+}
+
 }  // namespace pm::tetra

@@ -49,5 +49,7 @@ QualityStats quality_stats(const std::vector<double>& values);
 QualityReport quality_report(const TetMesh& mesh);
 
 Json to_json(const QualityReport& report);
+// What surface preparation and tet improvement did (tet_mesh.h TetraLog).
+Json to_json(const TetraLog& log);
 
 }  // namespace pm::tetra

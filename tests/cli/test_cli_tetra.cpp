@@ -84,3 +84,20 @@ TEST_CASE("pelvimesh tetra: two organs to .msh/.vtk/.inp with a quality JSON; re
   CHECK(run_cli("tetra " + a + " -o " + (dir / "x.txt").string()).exit_code == 1);
   fs::remove_all(dir);
 }
+
+TEST_CASE("pelvimesh tetra: --no-surface-prep / --no-improve switch the two stages off") {
+  const fs::path dir = temp_dir();
+  const std::string a = sphere_file(dir, "organ.stl", 5.0, 0.0);
+  const fs::path on = dir / "on.json", off = dir / "off.json";
+  REQUIRE(run_cli("tetra " + a + " -o " + (dir / "on.msh").string() + " --quality " + on.string()).exit_code == 0);
+  const auto r = run_cli("tetra " + a + " --no-surface-prep --no-improve -o " + (dir / "off.msh").string() +
+                         " --quality " + off.string());
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  const std::string q_on = text_of(on), q_off = text_of(off);
+  CHECK(q_on.find("\"tet_improve\"") != std::string::npos);
+  CHECK(q_on.find("\"surface_prep\": []") == std::string::npos);
+  CHECK(q_off.find("\"surface_prep\": []") != std::string::npos);
+  CHECK(q_off.find("\"rounds\": 0") != std::string::npos);
+  fs::remove_all(dir);
+}

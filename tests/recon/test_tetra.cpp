@@ -111,7 +111,9 @@ TEST_CASE("quality stats: min, mean of the 10 worst, histogram") {
 
 TEST_CASE("tetrahedralize: sphere fills its volume, no inverted tets, matches Gmsh's own SICN/SIGE/gamma") {
   const geo::Mesh s = sphere(3, 10.0, {1, 2, 3});
-  const TetMesh m = tetrahedralize({s});
+  TetraOptions as_given;  // the surface is kept exactly (tet improvement never moves it)
+  as_given.prepare_surfaces = false;
+  const TetMesh m = tetrahedralize({s}, as_given);
   REQUIRE(m.T.rows() > 100);
   CHECK(m.region.size() == static_cast<std::size_t>(m.T.rows()));
   CHECK(m.region_names == std::vector<std::string>{"organ_1"});
