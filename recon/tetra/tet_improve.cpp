@@ -343,27 +343,22 @@ bool smooth_node(Work& w, int v, const TetImproveOptions& options) {
   return true;
 }
 
-// Node insertion for a tet that flips and smoothing cannot fix (typically all four nodes on
-// the surface): the cavity (the tet and its neighbours across interior faces) is replaced by
-// the star of a new interior node p over the cavity's boundary, p placed by ascent from the
-// cavity's centroid. Applied only if it raises the cavity's lowest SICN.
-bool insert_node(Work& w, int id, const TetImproveOptions& options, TetImproveStats& stats) {
-  std::vector<int> cavity{id};
-  const Tet t = w.tets_[id];
-  for (int skip = 0; skip < 4; ++skip) {
-    std::array<int, 3> f;
-    int m = 0;
-    for (int k = 0; k < 4; ++k)
-      if (k != skip) f[m++] = t[k];
-    for (int other : w.tets_with({f[0], f[1], f[2]}))
-      if (other != id) cavity.push_back(other);
-  }
+// A cavity re-filled by the star of a new node at x over the cavity's boundary faces.
+struct Insertion {
+  std::vector<int> cavity;
+  std::vector<Tet> star;
+  Eigen::Vector3d x;
+  double quality = -std::numeric_limits<double>::infinity();
+};
+
+// The best star of new node p (row p of V, already allocated) over `cavity`, from the best of
+// `starts` then ascent.
+Insertion fill_cavity(Work& w, int p, std::vector<int> cavity, const std::vector<Eigen::Vector3d>& starts,
+                      const TetImproveOptions& options) {
+  Insertion out;
   std::sort(cavity.begin(), cavity.end());
-  if (!one_region(w, cavity)) return false;
-  const double before = min_quality(w, cavity);
-  if (before <= 0.0) return false;
-  // Boundary faces of the cavity, oriented as in their tet (the new node replaces the 4th).
-  std::vector<std::array<int, 3>> faces;
+  cavity.erase(std::unique(cavity.begin(), cavity.end()), cavity.end());
+  if (!one_region(w, cavity)) return out;
   for (int c : cavity) {
     const Tet& ct = w.tets_[c];
     for (int skip = 0; skip < 4; ++skip) {
@@ -373,45 +368,68 @@ bool insert_node(Work& w, int id, const TetImproveOptions& options, TetImproveSt
       bool inner = false;
       for (int other : w.tets_with({f[0], f[1], f[2]}))
         inner = inner || (other != c && std::binary_search(cavity.begin(), cavity.end(), other));
-      if (!inner) faces.push_back(f);
+      if (!inner) out.star.push_back({f[0], f[1], f[2], p});
     }
   }
+  for (const Eigen::Vector3d& y : starts) {
+    const double qy = star_quality(w, p, out.star, y);
+    if (qy > out.quality) out.quality = qy, out.x = y;
+  }
+  if (out.quality > 0.0) {
+    Eigen::Vector3d unused;
+    const double length = star_length(w, p, out.star, out.x, unused);
+    ascend(w, p, out.star, length, 4 * options.smoothing_steps, out.x, out.quality);
+  }
+  out.cavity = std::move(cavity);
+  return out;
+}
+
+// Node insertion for a tet that flips and smoothing cannot fix (typically all four nodes on
+// the surface): a cavity around it is replaced by the star of a new interior node p, p placed
+// by ascent. Cavities tried: the tet with its neighbours across faces (p from between the
+// tet's and the cavity's centroids), and the tets around each of its edges (an edge split, p
+// from the edge's midpoint). The best is applied if it raises the cavity's lowest SICN.
+bool insert_node(Work& w, int id, const TetImproveOptions& options, TetImproveStats& stats) {
+  const Tet t = w.tets_[id];
   const int p = static_cast<int>(w.V_.rows());
-  std::vector<Tet> star;
-  for (const auto& f : faces) star.push_back({f[0], f[1], f[2], p});
   w.V_.conservativeResize(p + 1, 3);
-  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  for (const auto& f : faces)
-    for (int v : f) centroid += w.V_.row(v).transpose();
-  centroid /= 3.0 * static_cast<double>(faces.size());
-  // Start from the best of points between the tet's centroid and the cavity's.
   Eigen::Vector3d inner = Eigen::Vector3d::Zero();
   for (int v : t) inner += w.V_.row(v).transpose() / 4.0;
-  Eigen::Vector3d x = inner;
-  double q = -std::numeric_limits<double>::infinity();
-  for (double s : {0.0, 0.25, 0.5, 0.75, 1.0}) {
-    const Eigen::Vector3d y = inner + s * (centroid - inner);
-    const double qy = star_quality(w, p, star, y);
-    if (qy > q) q = qy, x = y;
-  }
-  bool ok = q > 0.0;
-  if (ok) {
-    Eigen::Vector3d unused;
-    const double length = star_length(w, p, star, x, unused);
-    ascend(w, p, star, length, 4 * options.smoothing_steps, x, q);
-    ok = q > before + kMinGain;
-  }
 
-  if (!ok) {
+  std::vector<int> neighbours{id};
+  for (int skip = 0; skip < 4; ++skip) {
+    std::array<int, 3> f;
+    int m = 0;
+    for (int k = 0; k < 4; ++k)
+      if (k != skip) f[m++] = t[k];
+    for (int other : w.tets_with({f[0], f[1], f[2]})) neighbours.push_back(other);
+  }
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (int c : neighbours)
+    for (int v : w.tets_[c]) centroid += w.V_.row(v).transpose();
+  centroid /= 4.0 * static_cast<double>(neighbours.size());
+  std::vector<Eigen::Vector3d> starts;
+  for (double s : {0.0, 0.25, 0.5, 0.75, 1.0}) starts.push_back(inner + s * (centroid - inner));
+  Insertion best = fill_cavity(w, p, neighbours, starts, options);
+  double best_gain = best.quality - (best.cavity.empty() ? 0.0 : min_quality(w, best.cavity));
+  for (int i = 0; i < 4; ++i)
+    for (int j = i + 1; j < 4; ++j) {
+      const Eigen::Vector3d mid = 0.5 * (w.V_.row(t[i]) + w.V_.row(t[j])).transpose();
+      Insertion c = fill_cavity(w, p, w.tets_with({t[i], t[j]}), {mid, 0.5 * (mid + inner), inner}, options);
+      if (c.cavity.empty()) continue;
+      const double gain = c.quality - min_quality(w, c.cavity);
+      if (gain > best_gain) best = std::move(c), best_gain = gain;
+    }
+  if (best.cavity.empty() || min_quality(w, best.cavity) <= 0.0 || best_gain <= kMinGain) {
     w.V_.conservativeResize(p, 3);
     return false;
   }
-  w.V_.row(p) = x;
+  w.V_.row(p) = best.x;
   w.node_tets_.emplace_back();
   w.fixed_.push_back(0);
   const int region = w.region_[id];
-  for (int c : cavity) w.kill(c);
-  for (const Tet& n : star) w.add(n, region);
+  for (int c : best.cavity) w.kill(c);
+  for (const Tet& n : best.star) w.add(n, region);
   ++stats.nodes_inserted;
   return true;
 }
