@@ -15,6 +15,9 @@
 #include "recon/fit.h"
 #include "recon/initial_surface.h"
 #include "recon/organ_summary.h"
+#include "recon/tetra/tet_io.h"
+#include "recon/tetra/tet_mesh.h"
+#include "recon/tetra/tet_quality.h"
 
 namespace pm::cli {
 
@@ -36,7 +39,7 @@ std::string convergence_csv(const std::vector<std::pair<std::string, recon::FitR
 int run_fit(int argc, char** argv) {
   return run_guarded("fit", [&] {
     std::vector<std::string> inputs;
-    std::string label, labels, output, out_dir, log_path, json_path, optimizer = "adam";
+    std::string label, labels, output, out_dir, log_path, json_path, optimizer = "adam", tetra_path, tetra_quality;
     recon::FitOptions options;
     int threads = 0, log_every = 10;
     bool interpolate = false, strict = false, force = false;
@@ -63,6 +66,9 @@ int run_fit(int argc, char** argv) {
     args.option("log", 0, "FILE", "convergence log as CSV (terms and DSC vs the mask)", &log_path);
     args.option("log-every", 0, "K", "iterations between log rows", &log_every);
     args.option("json", 0, "FILE", "JSON summary per organ", &json_path);
+    args.option("tetra", 0, "MODEL", "also fill the fitted surfaces with tetrahedra: one model, one named volume per organ "
+                "(.msh, .vtk, .inp; pelvimesh tetra's defaults)", &tetra_path);
+    args.option("tetra-quality", 0, "FILE", "element quality of the --tetra model as JSON", &tetra_quality);
     args.option("threads", 0, "N", "worker threads (0: all cores)", &threads);
     args.flag("strict", "fail when a mask has several components", &strict);
     args.flag("force", "replace existing output files", &force);
@@ -82,6 +88,14 @@ int run_fit(int argc, char** argv) {
     for (const auto& o : outputs) check_output(o, inputs, force);
     if (!log_path.empty()) check_output(log_path, inputs, force);
     if (!json_path.empty()) check_output(json_path, inputs, force);
+    if (!tetra_quality.empty() && tetra_path.empty()) throw UsageError("--tetra-quality needs --tetra MODEL");
+    if (!tetra_path.empty()) {
+      const std::string ext = std::filesystem::path(tetra_path).extension().string();
+      if (ext != ".msh" && ext != ".vtk" && ext != ".inp" && ext != ".MSH" && ext != ".VTK" && ext != ".INP")
+        throw UsageError("--tetra: expected a .msh, .vtk or .inp file, got '" + tetra_path + "'");
+      check_output(tetra_path, inputs, force);
+    }
+    if (!tetra_quality.empty()) check_output(tetra_quality, inputs, force);
     options.log_every = log_path.empty() ? 0 : std::max(1, log_every);
     ThreadLimit limit(threads);
 
@@ -135,6 +149,25 @@ int run_fit(int argc, char** argv) {
     if (!log_path.empty()) write_file_atomic(log_path, convergence_csv(fits));
     summary["organs"] = organ_json;
     if (!json_path.empty()) write_json(json_path, summary);
+    if (!tetra_path.empty()) {
+      tetra::TetraOptions tetra_options;
+      for (const auto& o : organs) tetra_options.names.push_back(o.name);
+      tetra::TetraLog tetra_log;
+      const tetra::TetMesh model = tetra::tetrahedralize(meshes, tetra_options, &tetra_log);
+      const tetra::QualityReport report = tetra::quality_report(model);
+      tetra::write_tet_mesh(tetra_path, model);
+      std::printf("%s: %d nodes, %d tets, %zu volume(s) | SICN min %.3f, mean of 10 worst %.3f | SIGE min %.3f | "
+                  "gamma min %.3f | %d inverted\n",
+                  tetra_path.c_str(), report.num_nodes, report.num_tets, meshes.size(), report.sicn.min,
+                  report.sicn.mean_worst10, report.sige.min, report.gamma.min, report.inverted);
+      if (!tetra_quality.empty()) {
+        Json j = tetra::to_json(report);
+        j["input"] = mask_path;
+        j["output"] = tetra_path;
+        j["improvement"] = tetra::to_json(tetra_log);
+        write_json(tetra_quality, j);
+      }
+    }
     return 0;
   });
 }

@@ -101,3 +101,35 @@ TEST_CASE("pelvimesh tetra: --no-surface-prep / --no-improve switch the two stag
   CHECK(q_off.find("\"rounds\": 0") != std::string::npos);
   fs::remove_all(dir);
 }
+
+TEST_CASE("pelvimesh fit --tetra: one model with a named volume per organ; refused before fitting") {
+  const fs::path dir = temp_dir();
+  REQUIRE(run_cli("phantom -n 1 --seed 3 -o " + (dir / "ph").string()).exit_code == 0);
+  const std::string mask = (dir / "ph" / "P000" / "labels.nii.gz").string();
+  const fs::path model = dir / "model.msh", quality = dir / "q.json";
+  const std::string fit = "fit " + mask + " --labels bladder=1,rectum=3 --iterations 150 --template-level 3 --out-dir " +
+                          (dir / "surf").string() + " --tetra " + model.string();
+  const auto r = run_cli(fit + " --tetra-quality " + quality.string());
+  INFO(r.out << r.err);
+  REQUIRE(r.exit_code == 0);
+  const std::string msh = text_of(model);
+  CHECK(msh.find("\"bladder\"") != std::string::npos);
+  CHECK(msh.find("\"rectum\"") != std::string::npos);
+  const std::string q = text_of(quality);
+  CHECK(q.find("\"inverted\": 0") != std::string::npos);
+  CHECK(q.find("\"tet_improve\"") != std::string::npos);
+
+  // The model exists: refused before any fitting (the surfaces are not rewritten).
+  const auto stamp = fs::last_write_time(dir / "surf" / "bladder.stl");
+  const auto refused = run_cli("fit " + mask + " --label 1 --iterations 5 -o " + (dir / "one.stl").string() +
+                               " --tetra " + model.string());
+  CHECK(refused.exit_code == 1);
+  CHECK(refused.err.find("model.msh") != std::string::npos);
+  CHECK_FALSE(fs::exists(dir / "one.stl"));
+  CHECK(fs::last_write_time(dir / "surf" / "bladder.stl") == stamp);
+  CHECK(run_cli("fit " + mask + " --label 1 -o " + (dir / "two.stl").string() + " --tetra-quality " +
+                (dir / "x.json").string()).exit_code == 2);
+  CHECK(run_cli("fit " + mask + " --label 1 -o " + (dir / "two.stl").string() + " --tetra " +
+                (dir / "x.txt").string()).exit_code == 2);
+  fs::remove_all(dir);
+}
