@@ -1,52 +1,65 @@
 #!/bin/sh
 # Paper Table 3 on this machine: tet quality (SICN min, mean of the 10 worst, SIGE min, gamma min,
-# inverted, time) of marching cubes + Laplacian / Taubin / HC surfaces and of the cold-start fit,
-# same Gmsh settings (pelvimesh tetra defaults, i.e. with surface preparation and tet
-# improvement), for the three real HRA meshes rasterised as sagittal masks and a few phantom
-# subjects. Prints a markdown table.
+# inverted, tets, time of `pelvimesh tetra`) of marching cubes + Laplacian / Taubin / HC surfaces
+# (METHOD.md §6 defaults) and of the cold-start fit, same Gmsh settings (pelvimesh tetra's
+# defaults: surface preparation + Gmsh Delaunay + tet improvement), for the three real HRA meshes
+# rasterised as sagittal masks and phantom subjects. Two cases run at a time. Prints markdown.
 #
-#   bench/run_tetra.sh [BUILD_DIR] [WORK_DIR] [ITERATIONS]
-# Fits take ~5 s each at 1000 iterations (the default); set ITERATIONS lower for a quick run.
+#   bench/run_tetra.sh [BUILD_DIR] [WORK_DIR] [ITERATIONS] [PHANTOMS]
+# defaults: build, /tmp/pelvimesh_bench_tetra, 1000 fit iterations, 1 phantom subject
+# (its bladder and rectum). Takes ~8 min on 2 cores: Gmsh on the marching-cubes surfaces
+# (up to ~1M tets for a phantom bladder) dominates; the fit rows take ~2-5 s each.
 set -eu
 BUILD=${1:-build}
 WORK=${2:-/tmp/pelvimesh_bench_tetra}
 ITER=${3:-1000}
-P="$BUILD/pelvimesh"
-DATA=$(dirname "$0")/../../shared/data/real/meshes
-[ -d "$DATA" ] || DATA=/work/shared/data/real/meshes
-mkdir -p "$WORK"
-cases=""
+PHANTOMS=${4:-1}
+P="$(cd "$BUILD" && pwd)/pelvimesh"
+DATA=/work/shared/data/real/meshes
+mkdir -p "$WORK/rows"
+rm -f "$WORK"/rows/*
+jobs=""
 for o in hra_male_bladder hra_female_uterus hra_male_rectum; do
   "$P" rasterize --sagittal-mri "$DATA/$o.stl" -o "$WORK/$o.nii.gz" --force > /dev/null
-  cases="$cases $o:1"
+  jobs="$jobs $o:1"
 done
-"$P" phantom -n 2 --seed 7 -o "$WORK/phantom" --force > /dev/null
-for nii in $(find "$WORK/phantom" -name '*.nii.gz' | sort | head -2); do
+"$P" phantom -n "$PHANTOMS" --seed 7 -o "$WORK/phantom" --force > /dev/null
+for nii in $(find "$WORK/phantom" -name 'labels.nii.gz' | sort); do
   base=phantom_$(basename "$(dirname "$nii")")
   cp "$nii" "$WORK/$base.nii.gz"
-  cases="$cases $base:1 $base:3"
+  jobs="$jobs $base:1 $base:3"
 done
-echo "| case | surface | SICN min | SICN mean 10 worst | SIGE min | gamma min | inverted | tets | tetra s |"
-echo "|---|---|---|---|---|---|---|---|---|"
-for c in $cases; do
-  name=${c%:*}; label=${c#*:}
-  for m in laplacian taubin hc fit; do
-    surf="$WORK/${name}_l${label}_$m.stl"
-    if [ "$m" = fit ]; then
-      "$P" fit "$WORK/$name.nii.gz" --label "$label" --iterations "$ITER" -o "$surf" --force > /dev/null 2>&1 || { echo "| $name:$label | $m | fit failed | | | | | | |"; continue; }
-    else
-      "$P" surface "$WORK/$name.nii.gz" --label "$label" --smooth "$m" -o "$surf" --force > /dev/null 2>&1
-    fi
-    q="$WORK/${name}_l${label}_$m.json"
-    if "$P" tetra "$surf" -o "$WORK/${name}_l${label}_$m.msh" --quality "$q" --force > /dev/null 2> "$WORK/err.txt"; then
-      python3 - "$q" "$name:$label" "$m" <<'PY'
+
+one_case() {  # NAME:LABEL METHOD -> one markdown row in rows/
+  name=${1%:*}; label=${1#*:}; m=$2
+  stem="$WORK/${name}_l${label}_$m"
+  row="$WORK/rows/$(printf '%s_%s_%s' "$name" "$label" "$m")"
+  if [ "$m" = fit ]; then
+    "$P" fit "$WORK/$name.nii.gz" --label "$label" --iterations "$ITER" --threads 1 -o "$stem.stl" --force > /dev/null 2>&1 ||
+      { echo "| $name:$label | $m | fit failed | | | | | | |" > "$row"; return; }
+  else
+    "$P" surface "$WORK/$name.nii.gz" --label "$label" --smooth "$m" -o "$stem.stl" --force > /dev/null 2>&1
+  fi
+  if "$P" tetra "$stem.stl" -o "$stem.msh" --quality "$stem.json" --force > /dev/null 2> "$stem.err"; then
+    python3 - "$stem.json" "$name:$label" "$m" > "$row" <<'PY'
 import json, sys
 j = json.load(open(sys.argv[1]))
 print("| %s | %s | %.3f | %.3f | %.3f | %.3f | %d | %d | %.2f |" % (sys.argv[2], sys.argv[3], j["sicn"]["min"],
       j["sicn"]["mean_worst10"], j["sige"]["min"], j["gamma"]["min"], j["inverted"], j["tets"], j["seconds"]))
 PY
-    else
-      echo "| $name:$label | $m | refused: $(head -c 90 "$WORK/err.txt" | tr '\n|' '  ') | | | | | | |"
-    fi
-  done
-done
+  else
+    echo "| $name:$label | $m | refused: $(head -c 70 "$stem.err" | tr '\n|' '  ')... | | | | | | |" > "$row"
+  fi
+}
+
+for c in $jobs; do for m in laplacian taubin hc fit; do echo "$c $m"; done; done > "$WORK/jobs.txt"
+n=0
+while read -r c m; do
+  one_case "$c" "$m" &
+  n=$((n + 1))
+  if [ $((n % 2)) -eq 0 ]; then wait; fi
+done < "$WORK/jobs.txt"
+wait
+echo "| case | surface | SICN min | SICN mean 10 worst | SIGE min | gamma min | inverted | tets | tetra s |"
+echo "|---|---|---|---|---|---|---|---|---|"
+while read -r c m; do cat "$WORK/rows/$(printf '%s_%s_%s' "${c%:*}" "${c#*:}" "$m")"; done < "$WORK/jobs.txt"

@@ -7,8 +7,9 @@
 // Boundary faces (faces of exactly one tet) and the nodes on them never move and are never
 // changed: smoothing moves interior nodes only, flips act on interior faces (2-3) and interior
 // edges (edge removal, n = 3..7 tets around the edge, which includes 3-2), node insertion
-// replaces a tet and its neighbours by the star of a new interior node (for tets with all four
-// nodes on the surface, which nothing else can fix), and every
+// replaces a cavity around a tet (the tet and its face neighbours, or the tets around one of
+// its edges: an edge split) by the star of a new interior node placed by ascent (for tets with
+// all four nodes on the surface, which nothing else can fix), and every
 // operation is accepted only when it strictly raises the lowest SICN of the tets it replaces or
 // moves, with every new tet positive (det > 0). So the lowest SICN never decreases, no tet is
 // inverted and the volume of every region is unchanged up to rounding. Deterministic: tets
