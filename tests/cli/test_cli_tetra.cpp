@@ -99,6 +99,11 @@ TEST_CASE("pelvimesh tetra: --no-surface-prep / --no-improve switch the two stag
   CHECK(q_on.find("\"surface_prep\": []") == std::string::npos);
   CHECK(q_off.find("\"surface_prep\": []") != std::string::npos);
   CHECK(q_off.find("\"rounds\": 0") != std::string::npos);
+
+  // Deterministic: the same input gives the same bytes.
+  REQUIRE(run_cli("tetra " + a + " -o " + (dir / "one.vtk").string()).exit_code == 0);
+  REQUIRE(run_cli("tetra " + a + " -o " + (dir / "two.vtk").string()).exit_code == 0);
+  CHECK(text_of(dir / "one.vtk") == text_of(dir / "two.vtk"));
   fs::remove_all(dir);
 }
 
