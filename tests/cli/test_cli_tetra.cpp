@@ -84,3 +84,57 @@ TEST_CASE("pelvimesh tetra: two organs to .msh/.vtk/.inp with a quality JSON; re
   CHECK(run_cli("tetra " + a + " -o " + (dir / "x.txt").string()).exit_code == 1);
   fs::remove_all(dir);
 }
+
+TEST_CASE("pelvimesh tetra: --no-surface-prep / --no-improve switch the two stages off") {
+  const fs::path dir = temp_dir();
+  const std::string a = sphere_file(dir, "organ.stl", 5.0, 0.0);
+  const fs::path on = dir / "on.json", off = dir / "off.json";
+  REQUIRE(run_cli("tetra " + a + " -o " + (dir / "on.msh").string() + " --quality " + on.string()).exit_code == 0);
+  const auto r = run_cli("tetra " + a + " --no-surface-prep --no-improve -o " + (dir / "off.msh").string() +
+                         " --quality " + off.string());
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  const std::string q_on = text_of(on), q_off = text_of(off);
+  CHECK(q_on.find("\"tet_improve\"") != std::string::npos);
+  CHECK(q_on.find("\"surface_prep\": []") == std::string::npos);
+  CHECK(q_off.find("\"surface_prep\": []") != std::string::npos);
+  CHECK(q_off.find("\"rounds\": 0") != std::string::npos);
+
+  // Deterministic: the same input gives the same bytes.
+  REQUIRE(run_cli("tetra " + a + " -o " + (dir / "one.vtk").string()).exit_code == 0);
+  REQUIRE(run_cli("tetra " + a + " -o " + (dir / "two.vtk").string()).exit_code == 0);
+  CHECK(text_of(dir / "one.vtk") == text_of(dir / "two.vtk"));
+  fs::remove_all(dir);
+}
+
+TEST_CASE("pelvimesh fit --tetra: one model with a named volume per organ; refused before fitting") {
+  const fs::path dir = temp_dir();
+  REQUIRE(run_cli("phantom -n 1 --seed 3 -o " + (dir / "ph").string()).exit_code == 0);
+  const std::string mask = (dir / "ph" / "P000" / "labels.nii.gz").string();
+  const fs::path model = dir / "model.msh", quality = dir / "q.json";
+  const std::string fit = "fit " + mask + " --labels bladder=1,rectum=3 --iterations 150 --template-level 3 --out-dir " +
+                          (dir / "surf").string() + " --tetra " + model.string();
+  const auto r = run_cli(fit + " --tetra-quality " + quality.string());
+  INFO(r.out << r.err);
+  REQUIRE(r.exit_code == 0);
+  const std::string msh = text_of(model);
+  CHECK(msh.find("\"bladder\"") != std::string::npos);
+  CHECK(msh.find("\"rectum\"") != std::string::npos);
+  const std::string q = text_of(quality);
+  CHECK(q.find("\"inverted\": 0") != std::string::npos);
+  CHECK(q.find("\"tet_improve\"") != std::string::npos);
+
+  // The model exists: refused before any fitting (the surfaces are not rewritten).
+  const auto stamp = fs::last_write_time(dir / "surf" / "bladder.stl");
+  const auto refused = run_cli("fit " + mask + " --label 1 --iterations 5 -o " + (dir / "one.stl").string() +
+                               " --tetra " + model.string());
+  CHECK(refused.exit_code == 1);
+  CHECK(refused.err.find("model.msh") != std::string::npos);
+  CHECK_FALSE(fs::exists(dir / "one.stl"));
+  CHECK(fs::last_write_time(dir / "surf" / "bladder.stl") == stamp);
+  CHECK(run_cli("fit " + mask + " --label 1 -o " + (dir / "two.stl").string() + " --tetra-quality " +
+                (dir / "x.json").string()).exit_code == 2);
+  CHECK(run_cli("fit " + mask + " --label 1 -o " + (dir / "two.stl").string() + " --tetra " +
+                (dir / "x.txt").string()).exit_code == 2);
+  fs::remove_all(dir);
+}
