@@ -58,17 +58,19 @@ struct FitOptions {
   // Coarse-to-fine: fit the icosphere `coarse_levels` levels below template_level first, then
   // subdivide (new vertices at the midpoints of their parents) and go on. The fine level gets
   // half the iterations, the coarse levels share the rest equally. Both are ignored with a hot
-  // start. Chosen for robustness: on the HRA uterus as a sagittal mask (tests/recon/test_fit.cpp)
-  // the sphere start folds the surface 19 times over the run (6172 face pairs untangled; mean
-  // distance to the truth 0.562 mm, native DSC 0.960), the ellipsoid + 2 coarse levels 14 times
-  // (928 pairs; 0.483 mm, 0.971); elsewhere the two agree within 0.01 mm (bench/bench_fidelity).
+  // start. Chosen for robustness: on the HRA uterus as a sagittal mask (tests/recon/test_fit.cpp,
+  // untangling every 50 steps) the sphere start folded the surface 19 times over the run (6172
+  // face pairs untangled; mean distance to the truth 0.562 mm, native DSC 0.960), the ellipsoid
+  // + 2 coarse levels 14 times (928 pairs; 0.483 mm, 0.971); see bench/bench_fidelity.
   FitStart start_shape = FitStart::ellipsoid;
   int coarse_levels = 2;
-  // Self-intersections: every `untangle_every` iterations (0: never during the run) and at the
-  // end, intersecting face pairs are looked for and smoothed away locally (geo::untangle); a
-  // fold caught early is small, and the optimiser then goes on from the opened surface.
+  // Self-intersections: at the end (and every `untangle_every` iterations when > 0) intersecting
+  // face pairs are looked for and smoothed away locally (geo::untangle). Checking only at the end
+  // is the default: on the HRA uterus and rectum as sagittal masks (tests/recon/test_fit.cpp's
+  // grid) periodic untangling every 50 steps let the fold recur 11-14 times and ended at mean
+  // distance 0.528 / 0.516 mm to the truth, untangling once at the end at 0.483 / 0.521 mm.
   bool untangle = true;
-  int untangle_every = 50;
+  int untangle_every = 0;
 };
 
 struct FitLogRow {
