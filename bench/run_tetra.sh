@@ -7,7 +7,7 @@
 #
 #   bench/run_tetra.sh [BUILD_DIR] [WORK_DIR] [ITERATIONS] [PHANTOMS]
 # defaults: build, /tmp/pelvimesh_bench_tetra, 1000 fit iterations, 1 phantom subject
-# (its bladder and rectum). Takes ~8 min on 2 cores: Gmsh on the marching-cubes surfaces
+# (bladder, uterus, rectum); METHODS="fit" runs only the fit rows. Takes ~8 min on 2 cores: Gmsh on the marching-cubes surfaces
 # (up to ~1M tets for a phantom bladder) dominates; the fit rows take ~2-5 s each.
 set -eu
 BUILD=${1:-build}
@@ -15,7 +15,7 @@ WORK=${2:-/tmp/pelvimesh_bench_tetra}
 ITER=${3:-1000}
 PHANTOMS=${4:-1}
 P="$(cd "$BUILD" && pwd)/pelvimesh"
-DATA=/work/shared/data/real/meshes
+DATA="$(cd "$(dirname "$0")/../.." && pwd)/shared/data/real/meshes"
 mkdir -p "$WORK/rows"
 rm -f "$WORK"/rows/*
 jobs=""
@@ -27,7 +27,7 @@ done
 for nii in $(find "$WORK/phantom" -name 'labels.nii.gz' | sort); do
   base=phantom_$(basename "$(dirname "$nii")")
   cp "$nii" "$WORK/$base.nii.gz"
-  jobs="$jobs $base:1 $base:3"
+  jobs="$jobs $base:1 $base:2 $base:3"
 done
 
 one_case() {  # NAME:LABEL METHOD -> one markdown row in rows/
@@ -52,7 +52,8 @@ PY
   fi
 }
 
-for c in $jobs; do for m in laplacian taubin hc fit; do echo "$c $m"; done; done > "$WORK/jobs.txt"
+METHODS=${METHODS:-laplacian taubin hc fit}
+for c in $jobs; do for m in $METHODS; do echo "$c $m"; done; done > "$WORK/jobs.txt"
 n=0
 while read -r c m; do
   one_case "$c" "$m" &

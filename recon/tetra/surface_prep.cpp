@@ -120,37 +120,6 @@ geo::MatX3d relax(const geo::Mesh& mesh, const std::vector<std::vector<int>>& ve
   return out;
 }
 
-// Untangles small folds: while triangles intersect (at most `rounds` times), the vertices of
-// the intersecting triangles and their one-rings take one uniform Laplacian step (0.5).
-// Returns the number of rounds used; V changes only near the folds.
-int untangle(geo::Mesh& mesh, int rounds) {
-  const std::vector<std::vector<int>> rings = geo::vertex_neighbors(mesh.F, static_cast<int>(mesh.V.rows()));
-  for (int round = 0; round < rounds; ++round) {
-    const auto pairs = geo::self_intersections(mesh);
-    if (pairs.empty()) return round;
-    std::vector<int> region;
-    for (const auto& p : pairs)
-      for (int f : p)
-        for (int k = 0; k < 3; ++k) {
-          const int v = mesh.F(f, k);
-          region.push_back(v);
-          region.insert(region.end(), rings[v].begin(), rings[v].end());
-        }
-    std::sort(region.begin(), region.end());
-    region.erase(std::unique(region.begin(), region.end()), region.end());
-    geo::MatX3d next = mesh.V;
-    for (int v : region) {
-      if (rings[v].empty()) continue;
-      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-      for (int u : rings[v]) mean += mesh.V.row(u).transpose();
-      mean /= static_cast<double>(rings[v].size());
-      next.row(v) += 0.5 * (mean.transpose() - mesh.V.row(v));
-    }
-    mesh.V = next;
-  }
-  return rounds;
-}
-
 double one_sided_max(const geo::MatX3d& from, const geo::Mesh& to) {
   const geo::SurfaceDistance d(to.V, to.F);
   const Eigen::VectorXd dist = d.distances(from);
@@ -174,9 +143,7 @@ geo::Mesh prepare_surface(const geo::Mesh& mesh, const SurfacePrepOptions& optio
     throw InputError("prepare_surface: relax_step must be in [0, 1] and iterations >= 0");
   SurfacePrepReport r;
   r.min_angle_before_deg = min_triangle_angle_deg(mesh);
-  // A self-intersecting input is untangled first and the result is the surface kept.
-  geo::Mesh target = mesh;
-  if (options.untangle_rounds > 0) r.untangle_rounds = untangle(target, options.untangle_rounds);
+  const geo::Mesh& target = mesh;
   const geo::SurfaceDistance input(target.V, target.F);
   geo::Mesh out = target;
   for (int it = 0; it < options.iterations; ++it) {

@@ -2,17 +2,15 @@
 //
 //   mesh.V  #V x 3 (mm), mesh.F  #F x 3, CCW seen from outside; closed, manifold (tet_mesh.h).
 //
-// First, if triangles intersect each other (folds, e.g. of a fit), the vertices of those
-// triangles and their one-rings take uniform Laplacian steps (0.5) until none intersect (at
-// most untangle_rounds); the untangled surface is then the one projected onto below. Then
-// each iteration does
+// The input must be valid (tet_mesh.h checks it first: a self-intersecting surface is refused,
+// not repaired here; the fit untangles its own results, geometry/untangle.h). Each iteration does
 //   1. edge flips: edge (a, b) of faces (a, b, c), (b, a, d) becomes (c, d) when the two faces
 //      are nearly coplanar (normals within flip_max_dihedral_deg), the smallest angle of the two
 //      triangles grows, c-d is not an edge yet and a, b keep >= 4 neighbours;
 //   2. tangential relaxation: every vertex moves by relax_step times the offset to the
 //      area-weighted centroid of its one-ring's face centroids, with the normal part of the offset
 //      removed, then is projected back onto the INPUT surface (closest point), so vertices never
-//      leave it (the untangled input when it intersected itself). Jacobi update (all from the
+//      leave it. Jacobi update (all from the
 //      previous positions), in parallel, deterministic.
 // The vertex count and the connectivity class are kept (closed, manifold, genus 0, outward).
 // If the result is not FE-ready (geo::check_mesh) while the input is, the input is returned
@@ -27,7 +25,6 @@ struct SurfacePrepOptions {
   int iterations = 8;
   double relax_step = 0.6;              // 0..1
   double flip_max_dihedral_deg = 12.0;  // flips only across nearly flat edges
-  int untangle_rounds = 30;             // local Laplacian rounds to undo folds (0: off)
 };
 
 struct SurfacePrepReport {
@@ -37,7 +34,6 @@ struct SurfacePrepReport {
   double hausdorff = 0.0;         // symmetric, over vertices of each side to the other surface (mm)
   double volume_change = 0.0;     // relative, (after - before) / before
   bool reverted = false;
-  int untangle_rounds = 0;        // rounds needed to remove self-intersections (0: none found)
 };
 
 geo::Mesh prepare_surface(const geo::Mesh& mesh, const SurfacePrepOptions& options = {},

@@ -94,26 +94,16 @@ TetMesh tetrahedralize(const std::vector<geo::Mesh>& input, const TetraOptions& 
   auto since = [](Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); };
   std::vector<geo::Mesh> surfaces = input;
   auto t0 = Clock::now();
-  if (!options.prepare_surfaces) {
-    check_surfaces_for_meshing(surfaces, options.names);
-  } else {
-    bool input_ok = true;
-    std::string failure;
-    try {
-      check_surfaces_for_meshing(surfaces, options.names);
-    } catch (const InputError& e) {
-      input_ok = false;
-      failure = e.what();
-    }
+  check_surfaces_for_meshing(surfaces, options.names);  // refuse bad input before touching it
+  if (options.prepare_surfaces) {
     out_log.surfaces.resize(surfaces.size());
     for (std::size_t s = 0; s < surfaces.size(); ++s)
       surfaces[s] = prepare_surface(input[s], options.surface_prep, &out_log.surfaces[s]);
     try {
       check_surfaces_for_meshing(surfaces, options.names);
-    } catch (const InputError& e) {
-      // The prepared surfaces of valid inputs are valid one by one (prepare_surface reverts
-      // otherwise); two surfaces close together may touch after the relaxation: use the inputs.
-      if (!input_ok) throw InputError(failure);
+    } catch (const InputError&) {
+      // Each prepared surface is valid (prepare_surface reverts otherwise), but two surfaces
+      // close together may touch after the relaxation: mesh the inputs as given.
       surfaces = input;
       for (auto& r : out_log.surfaces) r = SurfacePrepReport{}, r.reverted = true;
     }

@@ -53,9 +53,8 @@ struct TetraLog {
   double seconds_gmsh = 0.0, seconds_prep = 0.0, seconds_improve = 0.0;
 };
 
-// With prepare_surfaces, a surface that fails the checks is prepared and checked again (the
-// relaxation can undo small self-intersections); the original failure is thrown if it still
-// fails. Otherwise surfaces are checked as given, then prepared.
+// The surfaces are checked as given (check_surfaces_for_meshing: a failure is thrown before any
+// change), then prepared (prepare_surfaces) and meshed.
 TetMesh tetrahedralize(const std::vector<geo::Mesh>& surfaces, const TetraOptions& options = {},
                        TetraLog* log = nullptr);
 

@@ -160,9 +160,7 @@ TEST_CASE("tetrahedralize: element size and HXT") {
 TEST_CASE("tetrahedralize: a self-intersecting surface is refused before Gmsh with the triangle ids") {
   geo::Mesh s = sphere(2, 10.0, {0, 0, 0});
   s.V.row(0) *= -1.5;  // pushed through the sphere and out of the other side
-  TetraOptions as_given;  // by default such a fold is untangled first (test_tetra_improve.cpp)
-  as_given.prepare_surfaces = false;
-  const std::string msg = error_of([&] { tetrahedralize({s}, as_given); });
+  const std::string msg = error_of([&] { tetrahedralize({s}); });  // surface preparation does not hide it
   INFO(msg);
   CHECK(msg.find("self-intersecting") != std::string::npos);
   CHECK(msg.find(" x ") != std::string::npos);

@@ -189,22 +189,3 @@ TEST_CASE("tetrahedralize: both stages raise the real bladder's worst elements; 
   CHECK(volume_sum(on_mesh) == doctest::Approx(geo::signed_volume(bladder)).epsilon(0.01));
 }
 
-TEST_CASE("prepare_surface: a folded surface is untangled; tetrahedralize then accepts it") {
-  geo::Mesh folded = geo::icosphere(3);
-  folded.V *= 10.0;
-  folded.V.row(0) *= -1.3;  // the vertex pokes out through the opposite side
-  REQUIRE_FALSE(geo::check_mesh(folded).self_intersections.empty());
-  SurfacePrepReport r;
-  const geo::Mesh out = prepare_surface(folded, {}, &r);
-  CHECK(r.untangle_rounds > 0);
-  CHECK(geo::check_mesh(out).fe_ready());
-  const TetMesh m = tetrahedralize({folded});
-  CHECK(quality_report(m).inverted == 0);
-
-  TetraOptions as_given;
-  as_given.prepare_surfaces = false;
-  CHECK_THROWS_WITH_AS(tetrahedralize({folded}, as_given), doctest::Contains("self-intersecting"), InputError);
-  SurfacePrepOptions no_untangle;
-  no_untangle.untangle_rounds = 0;
-  CHECK_FALSE(geo::check_mesh(prepare_surface(folded, no_untangle)).fe_ready());
-}
