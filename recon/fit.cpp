@@ -42,6 +42,7 @@ std::vector<int> level_budget(int iterations, int levels) {
 // geo::untangle on the current positions, booked in `result`; returns the new positions.
 geo::MatX3d untangle(const geo::Mesh& mesh, FitResult& result) {
   const geo::UntangleResult u = geo::untangle(mesh);
+  result.self_intersections = u.pairs_after;
   if (u.pairs_before == 0) return mesh.V;
   result.self_intersections_fitted += u.pairs_before;
   result.untangle_events += 1;
@@ -137,9 +138,12 @@ FitResult fit_template(const geo::Mesh& initial, const FitOptions& options, cons
   }
 
   geo::Mesh canonical{positions.cast<double>(), sphere.F};
-  if (options.untangle) canonical.V = untangle(canonical, result);
-  result.self_intersections = static_cast<int>(geo::self_intersections(canonical).size());
-  if (!options.untangle) result.self_intersections_fitted = result.self_intersections;
+  if (options.untangle) {
+    canonical.V = untangle(canonical, result);  // also books the pairs left
+  } else {
+    result.self_intersections = static_cast<int>(geo::self_intersections(canonical).size());
+    result.self_intersections_fitted = result.self_intersections;
+  }
   result.canonical = canonical;
   result.mesh = geo::Mesh{result.frame.to_world(canonical.V), sphere.F};
   if (mask) result.final_terms.dsc = geo::dice_against_mask(result.mesh, *mask);
