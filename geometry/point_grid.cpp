@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "common/error.h"
@@ -22,6 +23,26 @@ constexpr double max_cells_per_point = 8.0;
 // Pruning bounds are compared with this much slack, so a point the cell arithmetic places a
 // rounding error outside its box is still visited (ties included): cost nil, exactness kept.
 constexpr double relative_slack = 1e-9, absolute_slack = 1e-12;
+// The block scan filters in T: a T squared distance is within ~6 ulps of the exact one (all terms
+// are non-negative), so the exact nearest point is within this relative slack of the T minimum.
+constexpr double filter_slack = 1e-5;
+
+// 32 bytes of T (8 floats, 4 doubles): GCC/Clang vector extensions, AVX when the build has it.
+template <class T>
+struct Simd {
+  typedef T type __attribute__((vector_size(32)));
+  static constexpr int lanes = 32 / sizeof(T);
+  static type splat(T v) {
+    type r;
+    for (int l = 0; l < lanes; ++l) r[l] = v;
+    return r;
+  }
+  static type load(const T* p) {
+    type r;
+    std::memcpy(&r, p, sizeof r);
+    return r;
+  }
+};
 
 // Squared distance (cell units) from coordinate f to the slab [c, c+1] of cell c along one axis.
 double gap2(double f, int c) {
@@ -77,10 +98,17 @@ void PointGrid<T>::build(PointsRef points, double cell) {
   order_.resize(static_cast<std::size_t>(n));
   xyz_.resize(3 * static_cast<std::size_t>(n));
   std::vector<int> cursor(start_.begin(), start_.end() - 1);
+  // Padding past the last point: far away, so a lane that reads it never wins the filter.
+  const std::size_t padded = static_cast<std::size_t>(n) + static_cast<std::size_t>(Simd<T>::lanes);
+  const T far = std::numeric_limits<T>::max();
+  x_.assign(padded, far);
+  y_.assign(padded, far);
+  z_.assign(padded, far);
   for (Eigen::Index i = 0; i < n; ++i) {
     const std::size_t at = static_cast<std::size_t>(cursor[static_cast<std::size_t>(cell_id[static_cast<std::size_t>(i)])]++);
     order_[at] = static_cast<int>(i);
     for (int k = 0; k < 3; ++k) xyz_[3 * at + static_cast<std::size_t>(k)] = points(i, k);
+    x_[at] = points(i, 0), y_[at] = points(i, 1), z_[at] = points(i, 2);
   }
 }
 
@@ -88,6 +116,96 @@ template <class T>
 typename PointGrid<T>::Hit PointGrid<T>::search(const T* query) const {
   PELVIMESH_ASSERT(!order_.empty());
   const double q[3] = {static_cast<double>(query[0]), static_cast<double>(query[1]), static_cast<double>(query[2])};
+  double best = infinity;
+  int best_index = std::numeric_limits<int>::max();
+  if (!search_block(q, best, best_index)) search_rings(q, best, best_index);
+  PELVIMESH_ASSERT(best < infinity);
+  return {best_index, static_cast<T>(best)};
+}
+
+template <class T>
+bool PointGrid<T>::search_block(const double* q, double& best, int& best_index) const {
+  // Per axis: the two cells nearest to the query (one on a one-cell axis), and how far the query
+  // lies inside the block's faces (infinite at the grid's ends: no point lies beyond them).
+  int lo[3], hi[3];
+  double margin = infinity;
+  for (int k = 0; k < 3; ++k) {
+    const double f = (q[k] - origin_[k]) * inv_h_;
+    if (!(f >= 0.0 && f <= n_[k])) return false;  // outside the box: the ring search handles it
+    const int c = clamp_cell(f, n_[k]);
+    lo[k] = std::max(0, f - c < 0.5 ? c - 1 : c);
+    hi[k] = std::min(n_[k] - 1, lo[k] + 1);
+    if (lo[k] > 0) margin = std::min(margin, f - lo[k]);
+    if (hi[k] < n_[k] - 1) margin = std::min(margin, hi[k] + 1 - f);
+  }
+  // The runs of the block: one per (y, z) row, x from lo[0] to hi[0].
+  int run_begin[4], run_end[4], runs = 0;
+  for (int z = lo[2]; z <= hi[2]; ++z)
+    for (int y = lo[1]; y <= hi[1]; ++y) {
+      const std::size_t row = (static_cast<std::size_t>(z) * static_cast<std::size_t>(n_[1]) + static_cast<std::size_t>(y)) *
+                              static_cast<std::size_t>(n_[0]);
+      run_begin[runs] = start_[row + static_cast<std::size_t>(lo[0])];
+      run_end[runs] = start_[row + static_cast<std::size_t>(hi[0]) + 1];
+      ++runs;
+    }
+  // Pass 1: per SIMD lane, the smallest distance in T and where it is (a lane past a run's end
+  // reads another real point or the padding; a superset of the block changes nothing below).
+  using S = Simd<T>;
+  using Lanes = typename S::type;
+  using Mask = decltype(Lanes{} < Lanes{});  // per lane: all bits set when true, else 0
+  constexpr int lanes = S::lanes;
+  const Lanes qx = S::splat(static_cast<T>(q[0])), qy = S::splat(static_cast<T>(q[1])), qz = S::splat(static_cast<T>(q[2]));
+  auto squared_lanes = [&](int s) {
+    const Lanes dx = S::load(x_.data() + s) - qx, dy = S::load(y_.data() + s) - qy, dz = S::load(z_.data() + s) - qz;
+    return dx * dx + dy * dy + dz * dz;
+  };
+  Lanes m = S::splat(std::numeric_limits<T>::infinity());
+  Mask lane{}, at{};
+  for (int l = 0; l < lanes; ++l) lane[l] = l;
+  for (int r = 0; r < runs; ++r)
+    for (int s = run_begin[r]; s < run_end[r]; s += lanes) {
+      const Lanes d = squared_lanes(s);
+      const Mask better = d < m;
+      m = better ? d : m;
+      at = better ? lane + s : at;
+    }
+  T m_min = m[0];
+  for (int l = 1; l < lanes; ++l) m_min = std::min(m_min, m[l]);
+  const T threshold = m_min * static_cast<T>(1 + filter_slack) + std::numeric_limits<T>::min();
+  if (!(threshold < std::numeric_limits<T>::infinity())) return false;  // an empty block
+  // The exact nearest lies within rounding of that minimum (a T squared distance is within a few
+  // ulps of the exact one). Its exact double distance, for the one point per lane first:
+  const Eigen::RowVector3d qv(q[0], q[1], q[2]);
+  const int n = size();
+  auto exact = [&](int s) {
+    // Written as the callers' reference loops write it, so the rounding is the same.
+    const double e = (Eigen::Map<const Point>(xyz_.data() + 3 * static_cast<std::size_t>(s)).template cast<double>() - qv).squaredNorm();
+    const int index = order_[static_cast<std::size_t>(s)];
+    if (e < best || (e == best && index < best_index)) best = e, best_index = index;
+  };
+  int examined = 0;
+  for (int l = 0; l < lanes; ++l)
+    if (m[l] <= threshold) exact(static_cast<int>(at[l])), ++examined;
+  // Pass 2: count every point within the threshold; only when a lane held more than its minimum
+  // there (rare: near ties) are they all examined one by one.
+  Mask count{};
+  for (int r = 0; r < runs; ++r)
+    for (int s = run_begin[r]; s < run_end[r]; s += lanes) count -= squared_lanes(s) <= threshold;
+  int passing = 0;
+  for (int l = 0; l < lanes; ++l) passing += static_cast<int>(count[l]);
+  if (passing != examined)
+    for (int r = 0; r < runs; ++r)
+      for (int s = run_begin[r]; s < run_end[r]; s += lanes) {
+        const Lanes d = squared_lanes(s);
+        for (int l = 0; l < lanes; ++l)
+          if (d[l] <= threshold && s + l < n) exact(s + l);
+      }
+  // Final when no point outside the block can be as close (slack as in the ring search).
+  return best * (1 + relative_slack) + absolute_slack < margin * margin * h_ * h_;
+}
+
+template <class T>
+void PointGrid<T>::search_rings(const double* q, double& best, int& best_index) const {
   double f[3];  // the query in cell units (outside [0, n] for queries outside the box)
   int c[3];
   for (int k = 0; k < 3; ++k) {
@@ -96,8 +214,6 @@ typename PointGrid<T>::Hit PointGrid<T>::search(const T* query) const {
   }
   const int nx = n_[0], ny = n_[1], nz = n_[2];
   const double inv_h2 = inv_h_ * inv_h_;
-  double best = infinity;
-  int best_index = std::numeric_limits<int>::max();  // original row of the best point
   // The largest squared gap (cell units) a cell may have and still hold a point as close as `best`.
   auto limit = [&] { return best * inv_h2 * (1 + relative_slack) + absolute_slack; };
   const Eigen::RowVector3d qv(q[0], q[1], q[2]);
@@ -196,8 +312,6 @@ typename PointGrid<T>::Hit PointGrid<T>::search(const T* query) const {
       }
     }
   }
-  PELVIMESH_ASSERT(best < infinity);
-  return {best_index, static_cast<T>(best)};
 }
 
 template <class T>
@@ -209,10 +323,27 @@ typename PointGrid<T>::Hit PointGrid<T>::nearest(const Point& q) const {
 template <class T>
 void PointGrid<T>::nearest_all(PointsRef queries, std::vector<int>& index, std::vector<T>& squared) const {
   if (!queries.allFinite()) throw InputError("point grid: non-finite query");
-  index.resize(static_cast<std::size_t>(queries.rows()));
-  squared.resize(static_cast<std::size_t>(queries.rows()));
+  const std::size_t m = static_cast<std::size_t>(queries.rows());
+  index.resize(m);
+  squared.resize(m);
+  // Queries in grid-row order (a counting sort by (z, y) row, stable): consecutive queries then
+  // read the same runs of points, from cache. Each answer is independent of the order.
+  const std::size_t rows = static_cast<std::size_t>(n_[1]) * static_cast<std::size_t>(n_[2]);
+  std::vector<int> order(m);
+  std::vector<int> row_of(m);
+  std::vector<int> first(rows + 1, 0);
+  for (std::size_t i = 0; i < m; ++i) {
+    const Eigen::Index r = static_cast<Eigen::Index>(i);
+    const int y = clamp_cell((static_cast<double>(queries(r, 1)) - origin_[1]) * inv_h_, n_[1]);
+    const int z = clamp_cell((static_cast<double>(queries(r, 2)) - origin_[2]) * inv_h_, n_[2]);
+    row_of[i] = z * n_[1] + y;
+    ++first[static_cast<std::size_t>(row_of[i]) + 1];
+  }
+  for (std::size_t r = 0; r < rows; ++r) first[r + 1] += first[r];
+  for (std::size_t i = 0; i < m; ++i) order[static_cast<std::size_t>(first[static_cast<std::size_t>(row_of[i])]++)] = static_cast<int>(i);
   pm::parallel_for(queries.rows(), 512, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
-    for (std::ptrdiff_t i = b; i < e; ++i) {
+    for (std::ptrdiff_t k = b; k < e; ++k) {
+      const int i = order[static_cast<std::size_t>(k)];
       const T q[3] = {queries(i, 0), queries(i, 1), queries(i, 2)};
       const Hit h = search(q);
       index[static_cast<std::size_t>(i)] = h.index;

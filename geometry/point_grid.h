@@ -15,6 +15,13 @@
 // where the template sphere is far from the organ) first takes its whole row, which bounds the
 // distance, so it never walks the empty cells one by one.
 //
+// Most queries (near the surface, inside the box) never reach the rings: they first scan the
+// 2 x 2 x 2 block of cells nearest to them (up to four runs), with the distances computed in
+// blocks of SIMD lanes in T as a filter, and in double for the few candidates within rounding of
+// the minimum. The block holds every point closer than the query's distance to the block's
+// faces; when the best distance is below that, the answer is final, otherwise the ring search
+// continues from it.
+//
 //   points  #P x 3, row-major (copied into cell order; the caller's matrix may change afterwards)
 //   cell    edge length of a cell; by default about 3 mean sample spacings, estimated from the
 //           bounding box as for points on a surface, capped so the grid has at most ~8 cells per
@@ -55,12 +62,16 @@ public:
 
 private:
   Hit search(const T* q) const;
+  // best / best_index: the best point so far (squared distance in double, original row).
+  bool search_block(const double* q, double& best, int& best_index) const;
+  void search_rings(const double* q, double& best, int& best_index) const;
   double h_ = 1, inv_h_ = 1;
   double origin_[3] = {0, 0, 0};
   int n_[3] = {0, 0, 0};
   std::vector<int> start_;  // cell c = (z ny + y) nx + x holds sorted points [start_[c], start_[c+1])
   std::vector<int> order_;  // sorted position -> original row
   std::vector<T> xyz_;      // coordinates in cell order, 3 per point
+  std::vector<T> x_, y_, z_;  // the same, one array per axis, padded for whole SIMD blocks
 };
 
 }  // namespace pm::geo

@@ -6,6 +6,7 @@
 
 #include <Eigen/Geometry>
 #include "common/error.h"
+#include "common/parallel.h"
 
 namespace pm::geo {
 
@@ -25,6 +26,26 @@ void AreaSampler::build(const MatX3d& V, const MatX3i& F) {
     cdf_[static_cast<std::size_t>(f)] = total;
   }
   if (!(total > 0.0) || !std::isfinite(total)) throw InputError("sample_surface: surface has zero (or non-finite) total area");
+  // Guide table: guide_[j] = the first face whose cumulative area exceeds j / #guide of the total.
+  const std::size_t bins = cdf_.size();
+  guide_.resize(bins + 1);
+  std::size_t f = 0;
+  for (std::size_t j = 0; j <= bins; ++j) {
+    const double edge = total * static_cast<double>(j) / static_cast<double>(bins);
+    while (f < cdf_.size() && cdf_[f] <= edge) ++f;
+    guide_[j] = static_cast<int>(f);
+  }
+}
+
+int AreaSampler::face_at(double u) const {
+  // The first face whose cumulative area exceeds u, as std::upper_bound finds it: start at the
+  // guide entry of u's bin, then walk (rounding in the bin index may put it one bin off).
+  const std::size_t bins = guide_.size() - 1;
+  const double at = u / cdf_.back() * static_cast<double>(bins);
+  std::size_t f = static_cast<std::size_t>(guide_[std::min(bins, static_cast<std::size_t>(std::max(0.0, at)))]);
+  while (f > 0 && cdf_[f - 1] > u) --f;
+  while (f < cdf_.size() && cdf_[f] <= u) ++f;
+  return f == cdf_.size() ? last_face_ : static_cast<int>(f);
 }
 
 SurfaceSamples AreaSampler::sample(int n, Rng& rng) const {
@@ -34,22 +55,25 @@ SurfaceSamples AreaSampler::sample(int n, Rng& rng) const {
   s.points.resize(n, 3);
   s.face.resize(n);
   s.bary.resize(n, 3);
+  // The draws in stream order (face, then r1, r2 per sample), then the samples in parallel.
+  std::vector<double> draws(3 * static_cast<std::size_t>(n));
+  for (double& d : draws) d = rng.uniform();
   const double total = cdf_.back();
-  for (int i = 0; i < n; ++i) {
-    // First face whose cumulative area exceeds u: never a zero-area face.
-    const double u = rng.uniform() * total;
-    const auto it = std::upper_bound(cdf_.begin(), cdf_.end(), u);
-    const int f = it == cdf_.end() ? last_face_ : static_cast<int>(it - cdf_.begin());
-    const double r1 = std::sqrt(rng.uniform());
-    const double r2 = rng.uniform();
-    const double w0 = 1.0 - r1, w1 = r1 * (1.0 - r2), w2 = r1 * r2;
-    s.face(i) = f;
-    double* w = s.bary.row(i).data();
-    w[0] = w0, w[1] = w1, w[2] = w2;
-    const double *a = V_.row(F_(f, 0)).data(), *b = V_.row(F_(f, 1)).data(), *c = V_.row(F_(f, 2)).data();
-    double* p = s.points.row(i).data();
-    for (int d = 0; d < 3; ++d) p[d] = w0 * a[d] + w1 * b[d] + w2 * c[d];
-  }
+  pm::parallel_for(n, 1024, [&](std::ptrdiff_t begin, std::ptrdiff_t end) {
+    for (std::ptrdiff_t i = begin; i < end; ++i) {
+      const double* r = draws.data() + 3 * i;
+      const int f = face_at(r[0] * total);  // never a zero-area face
+      const double r1 = std::sqrt(r[1]);
+      const double r2 = r[2];
+      const double w0 = 1.0 - r1, w1 = r1 * (1.0 - r2), w2 = r1 * r2;
+      s.face(i) = f;
+      double* w = s.bary.row(i).data();
+      w[0] = w0, w[1] = w1, w[2] = w2;
+      const double *a = V_.row(F_(f, 0)).data(), *b = V_.row(F_(f, 1)).data(), *c = V_.row(F_(f, 2)).data();
+      double* p = s.points.row(i).data();
+      for (int d = 0; d < 3; ++d) p[d] = w0 * a[d] + w1 * b[d] + w2 * c[d];
+    }
+  });
   return s;
 }
 

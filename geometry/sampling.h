@@ -5,11 +5,13 @@
 //   A sample s lies on face f = face(s) at
 //     points.row(s) = bary(s,0) V.row(F(f,0)) + bary(s,1) V.row(F(f,1)) + bary(s,2) V.row(F(f,2)),
 //   evaluated in exactly that order, with bary >= 0 and summing to 1.
-//   Faces are drawn with probability area / total area (cumulative-area table + binary search),
+//   Faces are drawn with probability area / total area (cumulative-area table, searched through
+//   a guide table of equal-area bins),
 //   and points uniformly inside a face by the square-root trick
 //     w0 = 1 - sqrt(r1), w1 = sqrt(r1) (1 - r2), w2 = sqrt(r1) r2,   r1, r2 ~ U[0, 1).
 //   Zero-area faces are never drawn. The stream of pm::Rng draws is fixed (face, then r1, r2 per
-//   sample), so the same seed gives the same samples.
+//   sample, drawn first), so the same seed gives the same samples; the samples are then computed
+//   in parallel, the same whatever the thread count.
 // Throws InputError if n < 0, an index is out of range, or the total area is zero.
 #pragma once
 
@@ -42,7 +44,9 @@ public:
 private:
   MatX3d V_;
   MatX3i F_;
+  int face_at(double u) const;  // the first face with cdf_ > u (std::upper_bound's answer)
   std::vector<double> cdf_;  // cdf_[f] = area of faces 0..f
+  std::vector<int> guide_;   // #F + 1 bins of equal area: the first face of each (O(1) lookup)
   int last_face_ = -1;       // the last face of positive area (guards rounding at the top)
 };
 

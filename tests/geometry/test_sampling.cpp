@@ -110,6 +110,31 @@ TEST_CASE("sampling is deterministic by seed; AreaSampler matches sample_surface
   CHECK(sampler.sample(0, d).points.rows() == 0);
 }
 
+TEST_CASE("the face search equals a naive cumulative scan on the same draws (zero-area faces too)") {
+  // Faces of very different areas, with degenerate ones among them, first and last included.
+  Mesh m = icosphere(3);
+  Rng shape(4);
+  for (Eigen::Index v = 0; v < m.V.rows(); ++v) m.V.row(v) *= 1.0 + 0.8 * shape.uniform();
+  m.F.row(0) << m.F(0, 0), m.F(0, 0), m.F(0, 1);
+  m.F.row(17) << m.F(17, 1), m.F(17, 1), m.F(17, 1);
+  m.F.row(m.F.rows() - 1) << m.F(3, 0), m.F(3, 0), m.F(3, 2);
+  Rng rng(21), replay(21);
+  const SurfaceSamples s = sample_surface(m.V, m.F, 4000, rng);
+  std::vector<double> cdf;
+  double total = 0;
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) cdf.push_back(total += face_area(m.V, m.F, f));
+  for (int i = 0; i < 4000; ++i) {
+    const double u = replay.uniform() * total;
+    Eigen::Index f = 0;
+    while (f < m.F.rows() && cdf[static_cast<std::size_t>(f)] <= u) ++f;  // first cdf > u
+    const double r1 = std::sqrt(replay.uniform()), r2 = replay.uniform();
+    REQUIRE(s.face(i) == f);
+    CHECK(face_area(m.V, m.F, f) > 0);
+    CHECK(s.bary(i, 0) == 1.0 - r1);
+    CHECK(s.bary(i, 2) == r1 * r2);
+  }
+}
+
 TEST_CASE("sampling rejects zero area, bad indices and negative counts") {
   Rng rng(0);
   MatX3d V(3, 3);
