@@ -2,11 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <limits>
 
 #include "common/error.h"
 #include "common/parallel.h"
+#include "geometry/nearest_scan.h"
 
 namespace pm::geo {
 
@@ -23,27 +23,6 @@ constexpr double max_cells_per_point = 8.0;
 // Pruning bounds are compared with this much slack, so a point the cell arithmetic places a
 // rounding error outside its box is still visited (ties included): cost nil, exactness kept.
 constexpr double relative_slack = 1e-9, absolute_slack = 1e-12;
-// The block scan filters in T: a T squared distance is within ~6 ulps of the exact one (all terms
-// are non-negative), so the exact nearest point is within this relative slack of the T minimum.
-constexpr double filter_slack = 1e-5;
-
-// 32 bytes of T (8 floats, 4 doubles): GCC/Clang vector extensions, AVX when the build has it.
-template <class T>
-struct Simd {
-  typedef T type __attribute__((vector_size(32)));
-  static constexpr int lanes = 32 / sizeof(T);
-  static type splat(T v) {
-    type r;
-    for (int l = 0; l < lanes; ++l) r[l] = v;
-    return r;
-  }
-  static type load(const T* p) {
-    type r;
-    std::memcpy(&r, p, sizeof r);
-    return r;
-  }
-};
-
 // Squared distance (cell units) from coordinate f to the slab [c, c+1] of cell c along one axis.
 double gap2(double f, int c) {
   const double d = f < c ? c - f : (f > c + 1 ? f - (c + 1) : 0.0);
@@ -99,7 +78,7 @@ void PointGrid<T>::build(PointsRef points, double cell) {
   xyz_.resize(3 * static_cast<std::size_t>(n));
   std::vector<int> cursor(start_.begin(), start_.end() - 1);
   // Padding past the last point: far away, so a lane that reads it never wins the filter.
-  const std::size_t padded = static_cast<std::size_t>(n) + static_cast<std::size_t>(Simd<T>::lanes);
+  const std::size_t padded = static_cast<std::size_t>(n) + static_cast<std::size_t>(detail::Lanes<T>::count);
   const T far = std::numeric_limits<T>::max();
   x_.assign(padded, far);
   y_.assign(padded, far);
@@ -148,58 +127,14 @@ bool PointGrid<T>::search_block(const double* q, double& best, int& best_index) 
       run_end[runs] = start_[row + static_cast<std::size_t>(hi[0]) + 1];
       ++runs;
     }
-  // Pass 1: per SIMD lane, the smallest distance in T and where it is (a lane past a run's end
-  // reads another real point or the padding; a superset of the block changes nothing below).
-  using S = Simd<T>;
-  using Lanes = typename S::type;
-  using Mask = decltype(Lanes{} < Lanes{});  // per lane: all bits set when true, else 0
-  constexpr int lanes = S::lanes;
-  const Lanes qx = S::splat(static_cast<T>(q[0])), qy = S::splat(static_cast<T>(q[1])), qz = S::splat(static_cast<T>(q[2]));
-  auto squared_lanes = [&](int s) {
-    const Lanes dx = S::load(x_.data() + s) - qx, dy = S::load(y_.data() + s) - qy, dz = S::load(z_.data() + s) - qz;
-    return dx * dx + dy * dy + dz * dz;
-  };
-  Lanes m = S::splat(std::numeric_limits<T>::infinity());
-  Mask lane{}, at{};
-  for (int l = 0; l < lanes; ++l) lane[l] = l;
-  for (int r = 0; r < runs; ++r)
-    for (int s = run_begin[r]; s < run_end[r]; s += lanes) {
-      const Lanes d = squared_lanes(s);
-      const Mask better = d < m;
-      m = better ? d : m;
-      at = better ? lane + s : at;
-    }
-  T m_min = m[0];
-  for (int l = 1; l < lanes; ++l) m_min = std::min(m_min, m[l]);
-  const T threshold = m_min * static_cast<T>(1 + filter_slack) + std::numeric_limits<T>::min();
-  if (!(threshold < std::numeric_limits<T>::infinity())) return false;  // an empty block
-  // The exact nearest lies within rounding of that minimum (a T squared distance is within a few
-  // ulps of the exact one). Its exact double distance, for the one point per lane first:
   const Eigen::RowVector3d qv(q[0], q[1], q[2]);
-  const int n = size();
   auto exact = [&](int s) {
     // Written as the callers' reference loops write it, so the rounding is the same.
     const double e = (Eigen::Map<const Point>(xyz_.data() + 3 * static_cast<std::size_t>(s)).template cast<double>() - qv).squaredNorm();
     const int index = order_[static_cast<std::size_t>(s)];
     if (e < best || (e == best && index < best_index)) best = e, best_index = index;
   };
-  int examined = 0;
-  for (int l = 0; l < lanes; ++l)
-    if (m[l] <= threshold) exact(static_cast<int>(at[l])), ++examined;
-  // Pass 2: count every point within the threshold; only when a lane held more than its minimum
-  // there (rare: near ties) are they all examined one by one.
-  Mask count{};
-  for (int r = 0; r < runs; ++r)
-    for (int s = run_begin[r]; s < run_end[r]; s += lanes) count -= squared_lanes(s) <= threshold;
-  int passing = 0;
-  for (int l = 0; l < lanes; ++l) passing += static_cast<int>(count[l]);
-  if (passing != examined)
-    for (int r = 0; r < runs; ++r)
-      for (int s = run_begin[r]; s < run_end[r]; s += lanes) {
-        const Lanes d = squared_lanes(s);
-        for (int l = 0; l < lanes; ++l)
-          if (d[l] <= threshold && s + l < n) exact(s + l);
-      }
+  if (!detail::scan_nearest(x_.data(), y_.data(), z_.data(), size(), run_begin, run_end, runs, q, exact)) return false;
   // Final when no point outside the block can be as close (slack as in the ring search).
   return best * (1 + relative_slack) + absolute_slack < margin * margin * h_ * h_;
 }
