@@ -13,11 +13,11 @@ namespace pm::geo {
 namespace {
 
 constexpr double infinity = std::numeric_limits<double>::infinity();
-// Cell edge in mean sample spacings. Measured (one thread, loaded 2-core machine) for 5000
-// queries against 5000 ellipsoid samples: near the surface 1 -> 1.3 ms, 1.5 -> 1.1, 2 -> 0.93,
-// 3 -> 0.83, 4 -> 0.86, 6 -> 1.0; far (unit sphere, a cold start) 1 -> 9.0 ms, 1.5 -> 7.9,
-// 2 -> 6.1, 3 -> 4.5, 6 -> 3.3. Fewer, fuller cells win because a run of points is cheaper than
-// the bookkeeping of one more row.
+// Cell edge in mean sample spacings. Measured for nearest_all (3 query sets of 5000 against 5000
+// ellipsoid samples, as one objective step, one thread, interleaved runs): near the surface
+// 2.5 -> 0.80 ms, 3 -> 0.89, 4 -> 0.97; a cold start (template 1.4 x the target) 2.5 -> 9.5 ms,
+// 3 -> 8.0, 4 -> 6.3. Fewer, fuller cells fill more SIMD lanes per cell and bound far queries
+// sooner; smaller ones hold fewer points per block.
 constexpr double spacings_per_cell = 3.0;
 constexpr double max_cells_per_point = 8.0;
 // Pruning bounds are compared with this much slack, so a point the cell arithmetic places a
@@ -256,29 +256,110 @@ typename PointGrid<T>::Hit PointGrid<T>::nearest(const Point& q) const {
 }
 
 template <class T>
+void PointGrid<T>::search_group(PointsRef queries, const int* rows, int count, int cell, std::vector<int>& index,
+                                std::vector<T>& squared) const {
+  using L = detail::Lanes<T>;
+  using V = typename L::type;
+  using Mask = decltype(V{} < V{});
+  constexpr int lanes = L::count;
+  PELVIMESH_ASSERT(count >= 1 && count <= lanes);
+  const int nx = n_[0], ny = n_[1];
+  const int c[3] = {cell % nx, (cell / nx) % ny, cell / (nx * ny)};
+  int lo[3], hi[3];
+  for (int k = 0; k < 3; ++k) lo[k] = std::max(0, c[k] - 1), hi[k] = std::min(n_[k] - 1, c[k] + 1);
+  V qx, qy, qz;  // lanes past `count` repeat the first query; their results are dropped
+  for (int l = 0; l < lanes; ++l) {
+    const Eigen::Index r = rows[l < count ? l : 0];
+    qx[l] = queries(r, 0), qy[l] = queries(r, 1), qz[l] = queries(r, 2);
+  }
+  // Per lane: the smallest and second smallest T distance over the block, and where the smallest is.
+  V m1 = L::splat(std::numeric_limits<T>::infinity()), m2 = m1;
+  Mask at{};
+  for (int z = lo[2]; z <= hi[2]; ++z)
+    for (int y = lo[1]; y <= hi[1]; ++y) {
+      const std::size_t row = (static_cast<std::size_t>(z) * static_cast<std::size_t>(ny) + static_cast<std::size_t>(y)) *
+                              static_cast<std::size_t>(nx);
+      const int e = start_[row + static_cast<std::size_t>(hi[0]) + 1];
+      for (int s = start_[row + static_cast<std::size_t>(lo[0])]; s < e; ++s) {
+        const T* p = xyz_.data() + 3 * static_cast<std::size_t>(s);
+        const V dx = qx - p[0], dy = qy - p[1], dz = qz - p[2];
+        const V d = dx * dx + dy * dy + dz * dz;
+        const Mask better = d < m1;
+        m2 = better ? m1 : (d < m2 ? d : m2);
+        m1 = better ? d : m1;
+        at = better ? Mask{} + s : at;
+      }
+    }
+  for (int l = 0; l < count; ++l) {
+    const int r = rows[l];
+    const T q[3] = {qx[l], qy[l], qz[l]};
+    // Final only when the T minimum is unambiguous (the exact nearest of the block is then that
+    // point: any other lies above the filter threshold) and closer than the block's faces.
+    const double threshold = static_cast<double>(m1[l]) * (1 + detail::nearest_filter_slack) + std::numeric_limits<T>::min();
+    bool final = m1[l] < std::numeric_limits<T>::infinity() && static_cast<double>(m2[l]) > threshold;
+    double best = 0;
+    int best_index = -1;
+    if (final) {
+      const int s = static_cast<int>(at[l]);
+      const Eigen::RowVector3d qv(q[0], q[1], q[2]);
+      best = (Eigen::Map<const Point>(xyz_.data() + 3 * static_cast<std::size_t>(s)).template cast<double>() - qv).squaredNorm();
+      best_index = order_[static_cast<std::size_t>(s)];
+      double margin = infinity;
+      for (int k = 0; k < 3; ++k) {
+        const double f = (static_cast<double>(q[k]) - origin_[k]) * inv_h_;
+        if (lo[k] > 0) margin = std::min(margin, f - lo[k]);
+        if (hi[k] < n_[k] - 1) margin = std::min(margin, hi[k] + 1 - f);
+      }
+      final = margin > 0 && best * (1 + relative_slack) + absolute_slack < margin * margin * h_ * h_;
+    }
+    const Hit h = final ? Hit{best_index, static_cast<T>(best)} : search(q);
+    index[static_cast<std::size_t>(r)] = h.index;
+    squared[static_cast<std::size_t>(r)] = h.squared;
+  }
+}
+
+template <class T>
 void PointGrid<T>::nearest_all(PointsRef queries, std::vector<int>& index, std::vector<T>& squared) const {
   if (!queries.allFinite()) throw InputError("point grid: non-finite query");
   const std::size_t m = static_cast<std::size_t>(queries.rows());
   index.resize(m);
   squared.resize(m);
-  // Queries in grid-row order (a counting sort by (z, y) row, stable): consecutive queries then
-  // read the same runs of points, from cache. Each answer is independent of the order.
-  const std::size_t rows = static_cast<std::size_t>(n_[1]) * static_cast<std::size_t>(n_[2]);
-  std::vector<int> order(m);
-  std::vector<int> row_of(m);
-  std::vector<int> first(rows + 1, 0);
+  // Queries by cell (a counting sort, stable); those outside the box go one by one.
+  const std::size_t cells = static_cast<std::size_t>(n_[0]) * static_cast<std::size_t>(n_[1]) * static_cast<std::size_t>(n_[2]);
+  std::vector<int> cell_of(m), first(cells + 1, 0), order(m), outside;
   for (std::size_t i = 0; i < m; ++i) {
-    const Eigen::Index r = static_cast<Eigen::Index>(i);
-    const int y = clamp_cell((static_cast<double>(queries(r, 1)) - origin_[1]) * inv_h_, n_[1]);
-    const int z = clamp_cell((static_cast<double>(queries(r, 2)) - origin_[2]) * inv_h_, n_[2]);
-    row_of[i] = z * n_[1] + y;
-    ++first[static_cast<std::size_t>(row_of[i]) + 1];
+    int c[3];
+    bool inside = true;
+    for (int k = 0; k < 3; ++k) {
+      const double f = (static_cast<double>(queries(static_cast<Eigen::Index>(i), k)) - origin_[k]) * inv_h_;
+      inside = inside && f >= 0.0 && f <= n_[k];
+      c[k] = clamp_cell(f, n_[k]);
+    }
+    cell_of[i] = inside ? (c[2] * n_[1] + c[1]) * n_[0] + c[0] : -1;
+    if (inside) ++first[static_cast<std::size_t>(cell_of[i]) + 1];
+    else outside.push_back(static_cast<int>(i));
   }
-  for (std::size_t r = 0; r < rows; ++r) first[r + 1] += first[r];
-  for (std::size_t i = 0; i < m; ++i) order[static_cast<std::size_t>(first[static_cast<std::size_t>(row_of[i])]++)] = static_cast<int>(i);
-  pm::parallel_for(queries.rows(), 512, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+  for (std::size_t c = 0; c < cells; ++c) first[c + 1] += first[c];
+  std::vector<int> cursor(first.begin(), first.end() - 1);
+  for (std::size_t i = 0; i < m; ++i)
+    if (cell_of[i] >= 0) order[static_cast<std::size_t>(cursor[static_cast<std::size_t>(cell_of[i])]++)] = static_cast<int>(i);
+  // Groups of up to one lane count of queries from one cell: [begin, end) of `order`.
+  constexpr int lanes = detail::Lanes<T>::count;
+  struct Group {
+    int begin, end, cell;
+  };
+  std::vector<Group> groups;
+  for (std::size_t c = 0; c < cells; ++c)
+    for (int g = first[c]; g < first[c + 1]; g += lanes) groups.push_back({g, std::min(g + lanes, first[c + 1]), static_cast<int>(c)});
+  pm::parallel_for(static_cast<std::ptrdiff_t>(groups.size()), 32, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+    for (std::ptrdiff_t g = b; g < e; ++g) {
+      const Group& group = groups[static_cast<std::size_t>(g)];
+      search_group(queries, order.data() + group.begin, group.end - group.begin, group.cell, index, squared);
+    }
+  });
+  pm::parallel_for(static_cast<std::ptrdiff_t>(outside.size()), 64, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
     for (std::ptrdiff_t k = b; k < e; ++k) {
-      const int i = order[static_cast<std::size_t>(k)];
+      const int i = outside[static_cast<std::size_t>(k)];
       const T q[3] = {queries(i, 0), queries(i, 1), queries(i, 2)};
       const Hit h = search(q);
       index[static_cast<std::size_t>(i)] = h.index;

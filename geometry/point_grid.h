@@ -15,6 +15,11 @@
 // where the template sphere is far from the organ) first takes its whole row, which bounds the
 // distance, so it never walks the empty cells one by one.
 //
+// nearest_all groups the queries by cell and answers the queries of one cell together, one per
+// SIMD lane, from the 3 x 3 x 3 block of cells around it: a lane's answer is final when its
+// nearest block point is unambiguous in T and closer than the block's faces; other lanes (ties,
+// far queries) take the single-query path below.
+//
 // Most queries (near the surface, inside the box) never reach the rings: they first scan the
 // 2 x 2 x 2 block of cells nearest to them (up to four runs), with the distances computed in
 // blocks of SIMD lanes in T as a filter, and in double for the few candidates within rounding of
@@ -65,6 +70,10 @@ private:
   // best / best_index: the best point so far (squared distance in double, original row).
   bool search_block(const double* q, double& best, int& best_index) const;
   void search_rings(const double* q, double& best, int& best_index) const;
+  // Up to one SIMD lane count of queries (rows `rows[0..count)` of `queries`) that share cell
+  // `cell`, against its 3 x 3 x 3 block, one query per lane; the rest by search().
+  void search_group(PointsRef queries, const int* rows, int count, int cell, std::vector<int>& index,
+                    std::vector<T>& squared) const;
   double h_ = 1, inv_h_ = 1;
   double origin_[3] = {0, 0, 0};
   int n_[3] = {0, 0, 0};
