@@ -27,13 +27,19 @@ tetra::MshVersion parse_msh_version(const std::string& s) {
   throw UsageError("--msh-version: expected 4.1 or 2.2, got '" + s + "'");
 }
 
+tetra::SurfacePrepMethod parse_surface_prep(const std::string& s) {
+  if (s == "remesh") return tetra::SurfacePrepMethod::remesh;
+  if (s == "relax") return tetra::SurfacePrepMethod::relax;
+  throw UsageError("--surface-prep: expected remesh or relax, got '" + s + "'");
+}
+
 }  // namespace
 
 int run_tetra(int argc, char** argv) {
   return run_guarded("tetra", [&] {
     std::vector<std::string> inputs;
-    std::string output, quality_path, algorithm = "delaunay", msh_version = "4.1";
-    double size = 0.0, threshold = 0.3;
+    std::string output, quality_path, algorithm = "delaunay", msh_version = "4.1", surface_prep = "remesh";
+    double size = 0.0, threshold = 0.3, shape_tolerance = 3.0, remesh_length = 0.0;
     int passes = 0;
     bool force = false, verbose = false, no_surface_prep = false, no_improve = false;
     ArgParser args("tetra",
@@ -49,7 +55,12 @@ int run_tetra(int argc, char** argv) {
     args.option("optimize-threshold", 0, "Q", "Gmsh optimises tets with gamma below Q (0..1)", &threshold);
     args.option("passes", 0, "N", "extra Gmsh optimiser + Relocate3D passes", &passes);
     args.option("quality", 0, "FILE", "write the element quality report as JSON", &quality_path);
-    args.flag("no-surface-prep", "mesh the surfaces as given (no flips / tangential relaxation first)", &no_surface_prep);
+    args.option("surface-prep", 0, "METHOD",
+                "remesh (isotropic remeshing onto the surface) or relax (flips + tangential relaxation)", &surface_prep);
+    args.option("remesh-length", 0, "MM", "target edge length of the remeshing (0: keeps the vertex count)", &remesh_length);
+    args.option("shape-tolerance", 0, "MM", "largest Hausdorff distance of the prepared surface to the input "
+                "(beyond it the input is meshed as given)", &shape_tolerance);
+    args.flag("no-surface-prep", "mesh the surfaces as given (no remeshing / relaxation first)", &no_surface_prep);
     args.flag("no-improve", "keep Gmsh's tets (no flips / smoothing / node insertion afterwards)", &no_improve);
     args.flag("verbose", "show Gmsh's own console output", &verbose);
     args.flag("force", "replace existing output files", &force);
@@ -58,6 +69,8 @@ int run_tetra(int argc, char** argv) {
     if (!(size >= 0.0)) throw UsageError("--size: must be >= 0");
     if (!(threshold >= 0.0 && threshold <= 1.0)) throw UsageError("--optimize-threshold: must be in [0, 1]");
     if (passes < 0) throw UsageError("--passes: must be >= 0");
+    if (!(shape_tolerance > 0.0)) throw UsageError("--shape-tolerance: must be > 0");
+    if (!(remesh_length >= 0.0)) throw UsageError("--remesh-length: must be >= 0");
     tetra::TetraOptions options;
     options.algorithm = parse_algorithm(algorithm);
     options.element_size = size;
@@ -65,6 +78,9 @@ int run_tetra(int argc, char** argv) {
     options.optimize_threshold = threshold;
     options.extra_passes = passes;
     options.prepare_surfaces = !no_surface_prep;
+    options.surface_prep.method = parse_surface_prep(surface_prep);
+    options.surface_prep.max_hausdorff = shape_tolerance;
+    options.surface_prep.remesh.target_edge_length = remesh_length;
     options.improve = !no_improve;
     tetra::TetWriteOptions write_options;
     write_options.msh_version = parse_msh_version(msh_version);

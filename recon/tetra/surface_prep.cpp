@@ -1,4 +1,5 @@
-// Edge flips + tangential relaxation projected onto the input surface: see surface_prep.h.
+// Isotropic remeshing (geometry/remesh.h) or edge flips + tangential relaxation projected onto
+// the input surface, then the shape tolerance: see surface_prep.h.
 #include "recon/tetra/surface_prep.h"
 
 #include <Eigen/Geometry>
@@ -120,46 +121,57 @@ geo::MatX3d relax(const geo::Mesh& mesh, const std::vector<std::vector<int>>& ve
   return out;
 }
 
-double one_sided_max(const geo::MatX3d& from, const geo::Mesh& to) {
-  const geo::SurfaceDistance d(to.V, to.F);
-  const Eigen::VectorXd dist = d.distances(from);
-  return dist.size() ? dist.maxCoeff() : 0.0;
-}
-
 }  // namespace
 
-double min_triangle_angle_deg(const geo::Mesh& mesh) {
-  double out = 180.0;
-  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
-    out = std::min(out, triangle_min_angle(mesh.V.row(mesh.F(f, 0)).transpose(), mesh.V.row(mesh.F(f, 1)).transpose(),
-                                           mesh.V.row(mesh.F(f, 2)).transpose()));
-  return out;
+const char* to_string(SurfacePrepMethod method) {
+  return method == SurfacePrepMethod::remesh ? "remesh" : "relax";
 }
 
 geo::Mesh prepare_surface(const geo::Mesh& mesh, const SurfacePrepOptions& options, SurfacePrepReport* report) {
   if (mesh.F.rows() == 0 || mesh.V.rows() == 0) throw InputError("prepare_surface: empty mesh");
   if (mesh.F.minCoeff() < 0 || mesh.F.maxCoeff() >= mesh.V.rows()) throw InputError("prepare_surface: face index out of range");
-  if (!(options.relax_step >= 0.0 && options.relax_step <= 1.0) || options.iterations < 0)
-    throw InputError("prepare_surface: relax_step must be in [0, 1] and iterations >= 0");
+  if (!(options.relax_step >= 0.0 && options.relax_step <= 1.0) || options.iterations < 0 || !(options.max_hausdorff > 0.0))
+    throw InputError("prepare_surface: relax_step must be in [0, 1], iterations >= 0 and max_hausdorff > 0");
   SurfacePrepReport r;
-  r.min_angle_before_deg = min_triangle_angle_deg(mesh);
-  const geo::Mesh& target = mesh;
-  const geo::SurfaceDistance input(target.V, target.F);
-  geo::Mesh out = target;
-  for (int it = 0; it < options.iterations; ++it) {
-    if (options.flip_max_dihedral_deg > 0.0) r.flips += flip_pass(out.V, out.F, options.flip_max_dihedral_deg);
-    if (options.relax_step > 0.0)
-      out.V = relax(out, geo::vertex_faces(out.F, static_cast<int>(out.V.rows())), input, options.relax_step);
-  }
-  if (!geo::check_mesh(out).fe_ready() && geo::check_mesh(mesh).fe_ready()) {
+  r.method = options.method;
+  r.vertices_before = static_cast<int>(mesh.V.rows());
+  r.min_angle_before_deg = geo::min_triangle_angle_deg(mesh);
+  geo::Mesh out;
+  if (options.method == SurfacePrepMethod::remesh) {
+    geo::RemeshReport rr;
+    try {
+      out = geo::remesh_isotropic(mesh, options.remesh, &rr);
+    } catch (const InputError&) {
+      // Valid for meshing but not for the remeshing (e.g. genus > 0): mesh it as given.
+      r.reverted = true;
+      r.vertices_after = r.vertices_before;
+      r.min_angle_after_deg = r.min_angle_before_deg;
+      if (report) *report = r;
+      return mesh;
+    }
+    r.flips = rr.flips, r.splits = rr.splits, r.collapses = rr.collapses;
+    r.target_edge_length = rr.target_edge_length;
+    r.distance_to_input = rr.distance_to_input, r.distance_from_input = rr.distance_from_input;
+    r.mean_distance = rr.mean_distance;
+  } else {
+    const geo::SurfaceDistance input(mesh.V, mesh.F);
     out = mesh;
-    r = SurfacePrepReport{};
-    r.min_angle_before_deg = min_triangle_angle_deg(mesh);
+    for (int it = 0; it < options.iterations; ++it) {
+      if (options.flip_max_dihedral_deg > 0.0) r.flips += flip_pass(out.V, out.F, options.flip_max_dihedral_deg);
+      if (options.relax_step > 0.0)
+        out.V = relax(out, geo::vertex_faces(out.F, static_cast<int>(out.V.rows())), input, options.relax_step);
+    }
+    const geo::SampledDistance to = geo::sampled_distance(out, mesh), from = geo::sampled_distance(mesh, out);
+    r.distance_to_input = to.max, r.distance_from_input = from.max;
+    r.mean_distance = 0.5 * (to.mean + from.mean);
+  }
+  r.hausdorff = std::max(r.distance_to_input, r.distance_from_input);
+  if (r.hausdorff > options.max_hausdorff || !geo::check_mesh(out).fe_ready()) {
+    out = mesh;
     r.reverted = true;
   }
-  r.min_angle_after_deg = min_triangle_angle_deg(out);
-  r.max_displacement = (out.V - mesh.V).rowwise().norm().maxCoeff();
-  r.hausdorff = std::max(one_sided_max(out.V, mesh), one_sided_max(mesh.V, out));
+  r.vertices_after = static_cast<int>(out.V.rows());
+  r.min_angle_after_deg = geo::min_triangle_angle_deg(out);
   const double v0 = geo::signed_volume(mesh);
   r.volume_change = v0 != 0.0 ? (geo::signed_volume(out) - v0) / v0 : 0.0;
   if (report) *report = r;

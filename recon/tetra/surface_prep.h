@@ -3,7 +3,14 @@
 //   mesh.V  #V x 3 (mm), mesh.F  #F x 3, CCW seen from outside; closed, manifold (tet_mesh.h).
 //
 // The input must be valid (tet_mesh.h checks it first: a self-intersecting surface is refused,
-// not repaired here; the fit untangles its own results, geometry/untangle.h). Each iteration does
+// not repaired here; the fit untangles its own results, geometry/untangle.h). Two methods:
+//
+// SurfacePrepMethod::remesh (default): isotropic remeshing onto the input surface
+// (geometry/remesh.h): split / collapse / valence flips / tangential relaxation / projection onto
+// the input. The vertex count changes (by default it stays about the same) and so does the
+// connectivity; the surface stays closed, manifold, genus 0, outward.
+//
+// SurfacePrepMethod::relax (the earlier preparation): each iteration does
 //   1. edge flips: edge (a, b) of faces (a, b, c), (b, a, d) becomes (c, d) when the two faces
 //      are nearly coplanar (normals within flip_max_dihedral_deg), the smallest angle of the two
 //      triangles grows, c-d is not an edge yet and a, b keep >= 4 neighbours;
@@ -13,33 +20,49 @@
 //      leave it. Jacobi update (all from the
 //      previous positions), in parallel, deterministic.
 // The vertex count and the connectivity class are kept (closed, manifold, genus 0, outward).
-// If the result is not FE-ready (geo::check_mesh) while the input is, the input is returned
-// unchanged and report.reverted is set. Throws InputError on an empty mesh or a bad index.
+//
+// Shape tolerance: the result is accepted only when its sampled Hausdorff distance to the input
+// (vertices, edge midpoints and face centroids of each surface to the other, exact closest
+// points; geo::sampled_distance) is <= max_hausdorff and it is FE-ready (geo::check_mesh).
+// Otherwise (and when the remeshing refuses the input, e.g. genus > 0) the input is returned
+// unchanged and report.reverted is set; the distances then describe the refused result. So the
+// result is the input or FE-ready.
+// Throws InputError on an empty mesh, a bad index or options out of range.
 #pragma once
 
 #include "geometry/mesh.h"
+#include "geometry/remesh.h"
 
 namespace pm::tetra {
 
+enum class SurfacePrepMethod { remesh, relax };
+
 struct SurfacePrepOptions {
+  SurfacePrepMethod method = SurfacePrepMethod::remesh;
+  double max_hausdorff = 3.0;  // mm, shape tolerance (> 0); see docs/tetra.md for the measured figures
+  geo::RemeshOptions remesh;   // method remesh
+  // method relax:
   int iterations = 8;
   double relax_step = 0.6;              // 0..1
   double flip_max_dihedral_deg = 12.0;  // flips only across nearly flat edges
 };
 
 struct SurfacePrepReport {
-  int flips = 0;
+  SurfacePrepMethod method = SurfacePrepMethod::remesh;
+  int vertices_before = 0, vertices_after = 0;
+  int flips = 0, splits = 0, collapses = 0;
+  double target_edge_length = 0.0;                                // remesh: L (mm)
   double min_angle_before_deg = 0.0, min_angle_after_deg = 0.0;  // smallest triangle angle
-  double max_displacement = 0.0;  // largest vertex move (mm)
-  double hausdorff = 0.0;         // symmetric, over vertices of each side to the other surface (mm)
+  double distance_to_input = 0.0, distance_from_input = 0.0;      // one-sided, sampled (mm)
+  double hausdorff = 0.0;         // max of the two (mm)
+  double mean_distance = 0.0;     // mean of the two sides' mean sampled distances (mm)
   double volume_change = 0.0;     // relative, (after - before) / before
-  bool reverted = false;
+  bool reverted = false;          // the input was kept (not FE-ready, or beyond max_hausdorff)
 };
 
 geo::Mesh prepare_surface(const geo::Mesh& mesh, const SurfacePrepOptions& options = {},
                           SurfacePrepReport* report = nullptr);
 
-// Smallest interior angle (degrees) over all triangles (0 for a degenerate one).
-double min_triangle_angle_deg(const geo::Mesh& mesh);
+const char* to_string(SurfacePrepMethod method);
 
 }  // namespace pm::tetra

@@ -46,6 +46,18 @@ std::vector<std::array<int, 2>> cross_intersections(const geo::Mesh& a, const ge
   return out;
 }
 
+// No two surfaces intersect each other (InputError otherwise).
+void check_no_cross_intersections(const std::vector<geo::Mesh>& surfaces, const std::vector<std::string>& names) {
+  for (std::size_t a = 0; a < surfaces.size(); ++a)
+    for (std::size_t b = a + 1; b < surfaces.size(); ++b) {
+      const auto pairs = cross_intersections(surfaces[a], surfaces[b]);
+      if (!pairs.empty())
+        throw InputError(surface_name(names, a) + " and " + surface_name(names, b) +
+                         " intersect, triangles (" + surface_name(names, a) + " x " + surface_name(names, b) +
+                         ") " + list_pairs(pairs, " x "));
+    }
+}
+
 }  // namespace
 
 void check_surfaces_for_meshing(const std::vector<geo::Mesh>& surfaces, const std::vector<std::string>& names) {
@@ -73,14 +85,7 @@ void check_surfaces_for_meshing(const std::vector<geo::Mesh>& surfaces, const st
     if (!r.consistently_oriented) throw InputError(who + ": triangles not consistently oriented");
     if (!r.outward) throw InputError(who + ": normals point inward (negative volume)");
   }
-  for (std::size_t a = 0; a < surfaces.size(); ++a)
-    for (std::size_t b = a + 1; b < surfaces.size(); ++b) {
-      const auto pairs = cross_intersections(surfaces[a], surfaces[b]);
-      if (!pairs.empty())
-        throw InputError(surface_name(names, a) + " and " + surface_name(names, b) +
-                         " intersect, triangles (" + surface_name(names, a) + " x " + surface_name(names, b) +
-                         ") " + list_pairs(pairs, " x "));
-    }
+  check_no_cross_intersections(surfaces, names);
 }
 
 TetMesh tetrahedralize(const std::vector<geo::Mesh>& input, const TetraOptions& options, TetraLog* log) {
@@ -100,7 +105,8 @@ TetMesh tetrahedralize(const std::vector<geo::Mesh>& input, const TetraOptions& 
     for (std::size_t s = 0; s < surfaces.size(); ++s)
       surfaces[s] = prepare_surface(input[s], options.surface_prep, &out_log.surfaces[s]);
     try {
-      check_surfaces_for_meshing(surfaces, options.names);
+      // Each prepared surface is the input or FE-ready (prepare_surface): only the pairs are left.
+      check_no_cross_intersections(surfaces, options.names);
     } catch (const InputError&) {
       // Each prepared surface is valid (prepare_surface reverts otherwise), but two surfaces
       // close together may touch after the relaxation: mesh the inputs as given.

@@ -30,6 +30,12 @@ double triangle_area(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const E
 
 double sign(double x) { return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : 0.0); }
 
+// SICN from the edge matrix J = [p2-p1, p3-p1, p4-p1] (det J != 0).
+double sicn_of_edges(const Eigen::Matrix3d& J) {
+  const Eigen::Matrix3d S = J * w_inverse();
+  return sign(S.determinant()) * 3.0 / (S.norm() * S.inverse().norm());
+}
+
 }  // namespace
 
 TetQuality tet_quality(const Eigen::Vector3d& p1, const Eigen::Vector3d& p2, const Eigen::Vector3d& p3,
@@ -42,8 +48,7 @@ TetQuality tet_quality(const Eigen::Vector3d& p1, const Eigen::Vector3d& p2, con
   TetQuality q;
   if (det_j == 0.0 || !std::isfinite(det_j)) return q;
 
-  const Eigen::Matrix3d S = J * w_inverse();
-  q.sicn = sign(S.determinant()) * 3.0 / (S.norm() * S.inverse().norm());
+  q.sicn = sicn_of_edges(J);
 
   const Eigen::Vector3d c1 = J.col(0), c2 = J.col(1), c3 = J.col(2);
   const double v[6] = {c1.norm(), c2.norm(), c3.norm(), (c2 - c1).norm(), (c3 - c1).norm(), (c3 - c2).norm()};
@@ -65,6 +70,17 @@ TetQuality tet_quality(const Eigen::Vector3d& p1, const Eigen::Vector3d& p2, con
   const double R = std::sqrt(std::max(product, 0.0)) / (24.0 * volume);
   q.gamma = R == 0.0 ? 0.0 : rho / R;
   return q;
+}
+
+double tet_sicn(const Eigen::Vector3d& p1, const Eigen::Vector3d& p2, const Eigen::Vector3d& p3,
+                const Eigen::Vector3d& p4) {
+  Eigen::Matrix3d J;
+  J.col(0) = p2 - p1;
+  J.col(1) = p3 - p1;
+  J.col(2) = p4 - p1;
+  const double det_j = J.determinant();
+  if (det_j == 0.0 || !std::isfinite(det_j)) return 0.0;
+  return sicn_of_edges(J);
 }
 
 std::vector<TetQuality> tet_qualities(const TetMesh& mesh) {
@@ -145,11 +161,19 @@ Json to_json(const TetraLog& log) {
   Json surfaces = Json::array();
   for (const SurfacePrepReport& r : log.surfaces) {
     Json s = Json::object();
+    s["method"] = to_string(r.method);
+    s["vertices_before"] = r.vertices_before;
+    s["vertices_after"] = r.vertices_after;
+    s["splits"] = r.splits;
+    s["collapses"] = r.collapses;
     s["flips"] = r.flips;
+    s["target_edge_length_mm"] = r.target_edge_length;
     s["min_angle_before_deg"] = r.min_angle_before_deg;
     s["min_angle_after_deg"] = r.min_angle_after_deg;
-    s["max_displacement_mm"] = r.max_displacement;
+    s["distance_to_input_mm"] = r.distance_to_input;
+    s["distance_from_input_mm"] = r.distance_from_input;
     s["hausdorff_mm"] = r.hausdorff;
+    s["mean_distance_mm"] = r.mean_distance;
     s["volume_change"] = r.volume_change;
     s["reverted"] = r.reverted;
     surfaces.push_back(s);

@@ -85,7 +85,7 @@ TEST_CASE("pelvimesh tetra: two organs to .msh/.vtk/.inp with a quality JSON; re
   fs::remove_all(dir);
 }
 
-TEST_CASE("pelvimesh tetra: --no-surface-prep / --no-improve switch the two stages off") {
+TEST_CASE("pelvimesh tetra: --no-surface-prep / --no-improve switch the two stages off; --surface-prep") {
   const fs::path dir = temp_dir();
   const std::string a = sphere_file(dir, "organ.stl", 5.0, 0.0);
   const fs::path on = dir / "on.json", off = dir / "off.json";
@@ -99,6 +99,20 @@ TEST_CASE("pelvimesh tetra: --no-surface-prep / --no-improve switch the two stag
   CHECK(q_on.find("\"surface_prep\": []") == std::string::npos);
   CHECK(q_off.find("\"surface_prep\": []") != std::string::npos);
   CHECK(q_off.find("\"rounds\": 0") != std::string::npos);
+
+  CHECK(q_on.find("\"method\": \"remesh\"") != std::string::npos);
+  CHECK(q_on.find("\"hausdorff_mm\"") != std::string::npos);
+  CHECK(q_on.find("\"vertices_after\"") != std::string::npos);
+
+  // The earlier preparation on request; bad values refused.
+  const fs::path relax = dir / "relax.json";
+  REQUIRE(run_cli("tetra " + a + " --surface-prep relax -o " + (dir / "relax.msh").string() + " --quality " +
+                  relax.string()).exit_code == 0);
+  CHECK(text_of(relax).find("\"method\": \"relax\"") != std::string::npos);
+  CHECK(run_cli("tetra " + a + " --surface-prep smooth -o " + (dir / "x.msh").string()).exit_code != 0);
+  CHECK(run_cli("tetra " + a + " --shape-tolerance 0 -o " + (dir / "x.msh").string()).exit_code != 0);
+  CHECK(run_cli("tetra " + a + " --remesh-length -1 -o " + (dir / "x.msh").string()).exit_code != 0);
+  CHECK_FALSE(fs::exists(dir / "x.msh"));
 
   // Deterministic: the same input gives the same bytes.
   REQUIRE(run_cli("tetra " + a + " -o " + (dir / "one.vtk").string()).exit_code == 0);

@@ -12,10 +12,13 @@
 #include "geometry/io/mesh_io.h"
 #include "geometry/mesh_checks.h"
 #include "geometry/mesh_measures.h"
+#include "recon/fit.h"
+#include "recon/initial_surface.h"
 #include "recon/tetra/surface_prep.h"
 #include "recon/tetra/tet_improve.h"
 #include "recon/tetra/tet_mesh.h"
 #include "recon/tetra/tet_quality.h"
+#include "tests/support/sagittal.h"
 
 using namespace pm;
 using namespace pm::tetra;
@@ -145,24 +148,43 @@ TEST_CASE("improve_tets: a Gmsh sphere mesh gets better, same boundary, same vol
   CHECK_THROWS_AS(improve_tets(bad), InputError);
 }
 
-TEST_CASE("prepare_surface: real HRA bladder, better triangles, FE-ready, shape kept") {
+TEST_CASE("prepare_surface: real HRA bladder, better triangles, FE-ready, shape kept (remesh and relax)") {
   const geo::Mesh bladder = geo::read_mesh(std::string(PELVIMESH_SHARED_DATA_DIR) + "/real/meshes/hra_male_bladder.stl");
+  for (const SurfacePrepMethod method : {SurfacePrepMethod::remesh, SurfacePrepMethod::relax}) {
+    SurfacePrepOptions o;
+    o.method = method;
+    SurfacePrepReport r;
+    const geo::Mesh out = prepare_surface(bladder, o, &r);
+    const geo::Mesh again = prepare_surface(bladder, o);
+    MESSAGE("bladder surface (" << std::string(to_string(method)) << "): " << r.vertices_before << " -> " << r.vertices_after
+                                << " vertices, min angle " << r.min_angle_before_deg << " -> " << r.min_angle_after_deg
+                                << " deg, " << r.flips << " flips, Hausdorff " << r.distance_to_input << " / "
+                                << r.distance_from_input << " mm, volume " << 100 * r.volume_change << " %");
+    CHECK_FALSE(r.reverted);
+    CHECK(r.method == method);
+    CHECK(r.min_angle_after_deg > r.min_angle_before_deg);
+    CHECK(r.min_angle_before_deg == doctest::Approx(geo::min_triangle_angle_deg(bladder)));
+    CHECK(geo::check_mesh(out).fe_ready());
+    CHECK(r.vertices_after == out.V.rows());
+    if (method == SurfacePrepMethod::relax) CHECK(out.V.rows() == bladder.V.rows());
+    CHECK(std::abs(r.volume_change) < 0.01);
+    CHECK(r.hausdorff <= o.max_hausdorff);
+    CHECK(r.mean_distance < 0.1);
+    CHECK(r.hausdorff == doctest::Approx(std::max(geo::sampled_distance(out, bladder).max, geo::sampled_distance(bladder, out).max)));
+    CHECK(out.V == again.V);
+    CHECK(out.F == again.F);
+  }
+  // A tolerance the preparation cannot meet keeps the input.
+  SurfacePrepOptions tight;
+  tight.max_hausdorff = 1e-6;
   SurfacePrepReport r;
-  const geo::Mesh out = prepare_surface(bladder, {}, &r);
-  const geo::Mesh again = prepare_surface(bladder);
-  MESSAGE("bladder surface: min angle " << r.min_angle_before_deg << " -> " << r.min_angle_after_deg << " deg, "
-                                        << r.flips << " flips, max move " << r.max_displacement << " mm, Hausdorff "
-                                        << r.hausdorff << " mm, volume " << 100 * r.volume_change << " %");
-  CHECK_FALSE(r.reverted);
-  CHECK(r.min_angle_after_deg > r.min_angle_before_deg);
-  CHECK(r.min_angle_before_deg == doctest::Approx(min_triangle_angle_deg(bladder)));
-  CHECK(geo::check_mesh(out).fe_ready());
-  CHECK(out.V.rows() == bladder.V.rows());
-  CHECK(std::abs(r.volume_change) < 0.01);
-  CHECK(r.hausdorff < 0.5 * geo::mean_edge_length(bladder) + 1.0);
-  CHECK(out.V == again.V);
-  CHECK(out.F == again.F);
+  const geo::Mesh kept = prepare_surface(bladder, tight, &r);
+  CHECK(r.reverted);
+  CHECK(kept.V == bladder.V);
+  CHECK(kept.F == bladder.F);
   CHECK_THROWS_AS(prepare_surface(geo::Mesh{}), InputError);
+  tight.max_hausdorff = 0.0;
+  CHECK_THROWS_AS(prepare_surface(bladder, tight), InputError);
 }
 
 TEST_CASE("tetrahedralize: both stages raise the real bladder's worst elements; switching them off") {
@@ -189,3 +211,33 @@ TEST_CASE("tetrahedralize: both stages raise the real bladder's worst elements; 
   CHECK(volume_sum(on_mesh) == doctest::Approx(geo::signed_volume(bladder)).epsilon(0.01));
 }
 
+
+TEST_CASE("issue #6 acceptance on the cold-start fit of the real HRA rectum (stretched triangles)") {
+  // The atlas rectum as a sagittal MRI mask, fitted from the sphere with the default options (as
+  // `pelvimesh fit`), then `pelvimesh tetra`'s defaults.
+  const geo::Mesh truth = geo::read_mesh(std::string(PELVIMESH_SHARED_DATA_DIR) + "/real/meshes/hra_male_rectum.stl");
+  const geo::Mask mask = test::sagittal_mask(truth);
+  recon::InitialSurfaceOptions target_options;
+  target_options.method = recon::default_fit_target;
+  const recon::InitialSurface target = recon::initial_surface(mask, "rectum", target_options);
+  const geo::Mesh fit = recon::fit_template(target.mesh, recon::FitOptions{}, &target.mask).mesh;
+  TetraLog log;
+  const TetMesh mesh = tetrahedralize({fit}, {}, &log);
+  const QualityReport q = quality_report(mesh);
+  REQUIRE(log.surfaces.size() == 1);
+  const SurfacePrepReport& prep = log.surfaces[0];
+  MESSAGE("HRA rectum fit: surface min angle " << prep.min_angle_before_deg << " -> " << prep.min_angle_after_deg
+                                               << " deg, Hausdorff " << prep.hausdorff << " mm (mean "
+                                               << prep.mean_distance << "); SICN min " << q.sicn.min << ", worst10 "
+                                               << q.sicn.mean_worst10 << ", " << q.inverted << " inverted; prep "
+                                               << log.seconds_prep << " s, gmsh " << log.seconds_gmsh << " s, improve "
+                                               << log.seconds_improve << " s");
+  CHECK_FALSE(prep.reverted);
+  CHECK(prep.min_angle_before_deg < 10.0);  // the case this is about
+  CHECK(prep.min_angle_after_deg > 20.0);
+  CHECK(prep.mean_distance < 0.15);
+  CHECK(q.inverted == 0);
+  CHECK(q.sicn.min >= 0.3);
+  CHECK(q.sicn.mean_worst10 >= 0.45);
+  CHECK(volume_sum(mesh) == doctest::Approx(geo::signed_volume(fit)).epsilon(0.02));
+}
