@@ -34,8 +34,8 @@ public:
   }
 
   double sicn(const Tet& t) const {
-    return tet_quality(V_.row(t[0]).transpose(), V_.row(t[1]).transpose(), V_.row(t[2]).transpose(),
-                       V_.row(t[3]).transpose()).sicn;
+    return tet_sicn(V_.row(t[0]).transpose(), V_.row(t[1]).transpose(), V_.row(t[2]).transpose(),
+                    V_.row(t[3]).transpose());
   }
   int add(const Tet& t, int region) {
     const int id = static_cast<int>(tets_.size());

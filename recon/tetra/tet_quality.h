@@ -25,6 +25,9 @@ struct TetQuality {
 
 TetQuality tet_quality(const Eigen::Vector3d& p1, const Eigen::Vector3d& p2, const Eigen::Vector3d& p3,
                        const Eigen::Vector3d& p4);
+// tet_quality(...).sicn alone (the same computation, for the inner loops of tet_improve.h).
+double tet_sicn(const Eigen::Vector3d& p1, const Eigen::Vector3d& p2, const Eigen::Vector3d& p3,
+                const Eigen::Vector3d& p4);
 
 // One measure over a mesh: lowest element, mean of the 10 worst (all when fewer), mean,
 // histogram of 10 equal bins over [-1, 1] (values outside are clamped into the end bins).

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "common/rng.h"
 #include "geometry/icosphere.h"
 #include "geometry/io/mesh_io.h"
 #include "recon/tetra/gmsh_session.h"
@@ -92,6 +93,16 @@ TEST_CASE("tet quality: regular tet is 1, scaled/rotated/translated too; inverte
   CHECK(mid.sicn < 1.0);
   CHECK(mid.gamma > 0.0);
   CHECK(mid.gamma < 1.0);
+}
+
+TEST_CASE("tet_sicn equals tet_quality's SICN (random, flat and inverted tets)") {
+  Rng rng(5);
+  for (int k = 0; k < 200; ++k) {
+    Eigen::Vector3d p[4];
+    for (auto& x : p) x = Eigen::Vector3d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+    if (k % 50 == 0) p[3] = p[0] + 0.5 * (p[1] - p[0]);  // flat: 0
+    CHECK(tet_sicn(p[0], p[1], p[2], p[3]) == tet_quality(p[0], p[1], p[2], p[3]).sicn);
+  }
 }
 
 TEST_CASE("quality stats: min, mean of the 10 worst, histogram") {
