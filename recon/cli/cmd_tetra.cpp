@@ -38,19 +38,19 @@ tetra::SurfacePrepMethod parse_surface_prep(const std::string& s) {
 int run_tetra(int argc, char** argv) {
   return run_guarded("tetra", [&] {
     std::vector<std::string> inputs;
-    std::string output, quality_path, algorithm = "hxt", msh_version = "4.1", surface_prep = "remesh";
+    std::string output, quality_path, algorithm = "delaunay", msh_version = "4.1", surface_prep = "remesh";
     double size = 0.0, threshold = 0.3, shape_tolerance = 3.0, remesh_length = 0.0;
     int passes = 0;
     bool force = false, verbose = false, no_surface_prep = false, no_improve = false;
     ArgParser args("tetra",
-                   "Fills one or several closed organ surfaces (world mm) with tetrahedra (Gmsh HXT or Delaunay\n"
+                   "Fills one or several closed organ surfaces (world mm) with tetrahedra (Gmsh Delaunay or HXT\n"
                    "3D, default optimiser), one named volume per surface (named after the file), after checking\n"
                    "each surface (closed, manifold, outward, no self-intersection) and that they do not intersect\n"
                    "each other. Reports SICN, SIGE and gamma (lowest element, mean of the 10 worst).");
     args.positional("SURFACE", "closed surface (.stl, .obj, .ply, .off, .vtk)", &inputs, 1, -1);
     args.option("output", 'o', "MODEL", "tetrahedral model (.msh, .vtk legacy, .inp Abaqus)", &output);
     args.option("size", 0, "MM", "target element size in mm (0: from the surface triangles)", &size);
-    args.option("algorithm", 0, "NAME", "hxt (default) or delaunay (the paper's Gmsh setting)", &algorithm);
+    args.option("algorithm", 0, "NAME", "delaunay or hxt", &algorithm);
     args.option("msh-version", 0, "V", "4.1 or 2.2 (for .msh output)", &msh_version);
     args.option("optimize-threshold", 0, "Q", "Gmsh optimises tets with gamma below Q (0..1)", &threshold);
     args.option("passes", 0, "N", "extra Gmsh optimiser + Relocate3D passes", &passes);

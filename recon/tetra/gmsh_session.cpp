@@ -150,7 +150,6 @@ TetMesh gmsh_mesh_volumes(const std::vector<geo::Mesh>& surfaces, const GmshMesh
     }
     gmsh::model::geo::synchronize();
     gmsh::option::setNumber("Mesh.Algorithm3D", options.algorithm_3d);
-    gmsh::option::setNumber("Mesh.MaxNumThreads3D", 1);  // one thread: the same mesh on every run
     if (options.element_size > 0.0) gmsh::option::setNumber("Mesh.MeshSizeMax", options.element_size);
     else gmsh::option::setNumber("Mesh.MeshSizeMax", 1e22);
     gmsh::option::setNumber("Mesh.OptimizeThreshold", options.optimize_threshold);

@@ -35,7 +35,7 @@ enum class TetAlgorithm { delaunay = 1, hxt = 10 };
 
 struct TetraOptions {
   double element_size = 0.0;  // target edge length (mm); 0: from the surface triangles
-  TetAlgorithm algorithm = TetAlgorithm::hxt;  // HXT: 0.25-0.34 s vs 0.5-1.0 s Delaunay on the fits (docs/tetra.md)
+  TetAlgorithm algorithm = TetAlgorithm::delaunay;
   double optimize_threshold = 0.3;  // Gmsh optimises tets whose gamma is below this (0..1)
   int extra_passes = 0;             // extra Gmsh optimiser + Relocate3D passes after meshing
   std::vector<std::string> names;  // one per surface; empty: "organ_1", "organ_2", ...

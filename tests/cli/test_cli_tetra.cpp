@@ -64,7 +64,7 @@ TEST_CASE("pelvimesh tetra: two organs to .msh/.vtk/.inp with a quality JSON; re
 
   REQUIRE(run_cli("tetra " + a + " " + b + " -o " + (dir / "m.vtk").string()).exit_code == 0);
   CHECK(text_of(dir / "m.vtk").find("DATASET UNSTRUCTURED_GRID") != std::string::npos);
-  REQUIRE(run_cli("tetra " + a + " " + b + " --algorithm delaunay -o " + (dir / "m.inp").string()).exit_code == 0);
+  REQUIRE(run_cli("tetra " + a + " " + b + " --algorithm hxt -o " + (dir / "m.inp").string()).exit_code == 0);
   const std::string inp = text_of(dir / "m.inp");
   CHECK(inp.find("*ELEMENT, TYPE=C3D4, ELSET=bladder") != std::string::npos);
   CHECK(inp.find("*ELEMENT, TYPE=C3D4, ELSET=rectum") != std::string::npos);

@@ -153,16 +153,16 @@ TEST_CASE("tetrahedralize: sphere fills its volume, no inverted tets, matches Gm
   CHECK(d_gamma < 1e-4);
 }
 
-TEST_CASE("tetrahedralize: element size; HXT (default) and Delaunay") {
+TEST_CASE("tetrahedralize: element size and HXT") {
   const geo::Mesh s = sphere(2, 10.0, {0, 0, 0});
   const TetMesh coarse = tetrahedralize({s});
   TetraOptions fine_options;
   fine_options.element_size = 1.5;
   const TetMesh fine = tetrahedralize({s}, fine_options);
   CHECK(fine.T.rows() > 2 * coarse.T.rows());
-  TetraOptions delaunay;
-  delaunay.algorithm = TetAlgorithm::delaunay;
-  const TetMesh h = tetrahedralize({s}, delaunay);
+  TetraOptions hxt;
+  hxt.algorithm = TetAlgorithm::hxt;
+  const TetMesh h = tetrahedralize({s}, hxt);
   CHECK(h.T.rows() > 0);
   CHECK(quality_report(h).inverted == 0);
   CHECK(tet_volume_sum(h) == doctest::Approx(tet_volume_sum(coarse)).epsilon(1e-9));
@@ -306,8 +306,8 @@ TEST_CASE("real data: what helps the bladder's worst elements (measured, printed
   settings[2].name = "threshold 0.5 + 3 passes";
   settings[2].options.optimize_threshold = 0.5;
   settings[2].options.extra_passes = 3;
-  settings[3].name = "Delaunay";
-  settings[3].options.algorithm = TetAlgorithm::delaunay;
+  settings[3].name = "HXT";
+  settings[3].options.algorithm = TetAlgorithm::hxt;
   settings[4].name = "size 3 mm";
   settings[4].options.element_size = 3.0;
   settings[5].name = "size 3 mm, threshold 0.5 + 3 passes";
