@@ -41,7 +41,7 @@ int run_tetra(int argc, char** argv) {
     std::string output, quality_path, algorithm = "delaunay", msh_version = "4.1", surface_prep = "remesh";
     double size = 0.0, threshold = 0.3, shape_tolerance = 3.0, remesh_length = 0.0;
     int passes = 0;
-    bool force = false, verbose = false, no_surface_prep = false, no_improve = false;
+    bool force = false, verbose = false, no_surface_prep = false, no_improve = false, gmsh_optimize = false;
     ArgParser args("tetra",
                    "Fills one or several closed organ surfaces (world mm) with tetrahedra (Gmsh Delaunay or HXT\n"
                    "3D, default optimiser), one named volume per surface (named after the file), after checking\n"
@@ -52,7 +52,8 @@ int run_tetra(int argc, char** argv) {
     args.option("size", 0, "MM", "target element size in mm (0: from the surface triangles)", &size);
     args.option("algorithm", 0, "NAME", "delaunay or hxt", &algorithm);
     args.option("msh-version", 0, "V", "4.1 or 2.2 (for .msh output)", &msh_version);
-    args.option("optimize-threshold", 0, "Q", "Gmsh optimises tets with gamma below Q (0..1)", &threshold);
+    args.flag("gmsh-optimize", "run Gmsh's own optimiser too (always on with --no-improve)", &gmsh_optimize);
+    args.option("optimize-threshold", 0, "Q", "Gmsh's optimiser works on tets with gamma below Q (0..1)", &threshold);
     args.option("passes", 0, "N", "extra Gmsh optimiser + Relocate3D passes", &passes);
     args.option("quality", 0, "FILE", "write the element quality report as JSON", &quality_path);
     args.option("surface-prep", 0, "METHOD",
@@ -76,6 +77,7 @@ int run_tetra(int argc, char** argv) {
     options.element_size = size;
     options.verbose = verbose;
     options.optimize_threshold = threshold;
+    options.gmsh_optimize = gmsh_optimize;
     options.extra_passes = passes;
     options.prepare_surfaces = !no_surface_prep;
     options.surface_prep.method = parse_surface_prep(surface_prep);

@@ -152,6 +152,7 @@ TetMesh gmsh_mesh_volumes(const std::vector<geo::Mesh>& surfaces, const GmshMesh
     gmsh::option::setNumber("Mesh.Algorithm3D", options.algorithm_3d);
     if (options.element_size > 0.0) gmsh::option::setNumber("Mesh.MeshSizeMax", options.element_size);
     else gmsh::option::setNumber("Mesh.MeshSizeMax", 1e22);
+    gmsh::option::setNumber("Mesh.Optimize", options.optimize ? 1 : 0);
     gmsh::option::setNumber("Mesh.OptimizeThreshold", options.optimize_threshold);
     gmsh::model::mesh::generate(3);
     for (int pass = 0; pass < options.extra_passes; ++pass) {

@@ -20,13 +20,14 @@ namespace pm::tetra {
 struct GmshMeshOptions {
   double element_size = 0.0;  // Mesh.MeshSizeMax when > 0
   int algorithm_3d = 1;       // Mesh.Algorithm3D: 1 Delaunay, 10 HXT
+  bool optimize = true;             // Mesh.Optimize: Gmsh's default optimiser after Delaunay/HXT
   double optimize_threshold = 0.3;  // Mesh.OptimizeThreshold: tets below this gamma are optimised
   int extra_passes = 0;             // further passes of Gmsh's default optimiser, then Relocate3D
   bool verbose = false;
 };
 
 // Meshes the volume inside each closed surface (each its own discrete surface, surface loop and
-// volume, in order), Delaunay/HXT 3D plus Gmsh's default optimiser. The surfaces must already be
+// volume, in order), Delaunay/HXT 3D plus Gmsh's default optimiser (when options.optimize). The surfaces must already be
 // valid (tet_mesh.h checks them). Returns V, T (positively oriented) and region; not region_names.
 TetMesh gmsh_mesh_volumes(const std::vector<geo::Mesh>& surfaces, const GmshMeshOptions& options);
 

@@ -119,6 +119,7 @@ TetMesh tetrahedralize(const std::vector<geo::Mesh>& input, const TetraOptions& 
   g.element_size = options.element_size;
   g.algorithm_3d = static_cast<int>(options.algorithm);
   g.verbose = options.verbose;
+  g.optimize = options.gmsh_optimize || !options.improve;
   g.optimize_threshold = options.optimize_threshold;
   g.extra_passes = options.extra_passes;
   t0 = Clock::now();

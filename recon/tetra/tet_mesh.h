@@ -36,6 +36,10 @@ enum class TetAlgorithm { delaunay = 1, hxt = 10 };
 struct TetraOptions {
   double element_size = 0.0;  // target edge length (mm); 0: from the surface triangles
   TetAlgorithm algorithm = TetAlgorithm::delaunay;
+  // Gmsh's own optimiser (Mesh.Optimize) runs when gmsh_optimize or when improve is off: after
+  // the remeshing, tet_improve alone reaches the same quality and skipping Gmsh's pass saves
+  // 0.01-0.2 s on a 2562-vertex fit (docs/tetra.md).
+  bool gmsh_optimize = false;
   double optimize_threshold = 0.3;  // Gmsh optimises tets whose gamma is below this (0..1)
   int extra_passes = 0;             // extra Gmsh optimiser + Relocate3D passes after meshing
   std::vector<std::string> names;  // one per surface; empty: "organ_1", "organ_2", ...

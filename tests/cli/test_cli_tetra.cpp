@@ -109,6 +109,7 @@ TEST_CASE("pelvimesh tetra: --no-surface-prep / --no-improve switch the two stag
   REQUIRE(run_cli("tetra " + a + " --surface-prep relax -o " + (dir / "relax.msh").string() + " --quality " +
                   relax.string()).exit_code == 0);
   CHECK(text_of(relax).find("\"method\": \"relax\"") != std::string::npos);
+  CHECK(run_cli("tetra " + a + " --gmsh-optimize -o " + (dir / "gmsh_opt.msh").string()).exit_code == 0);
   CHECK(run_cli("tetra " + a + " --surface-prep smooth -o " + (dir / "x.msh").string()).exit_code != 0);
   CHECK(run_cli("tetra " + a + " --shape-tolerance 0 -o " + (dir / "x.msh").string()).exit_code != 0);
   CHECK(run_cli("tetra " + a + " --remesh-length -1 -o " + (dir / "x.msh").string()).exit_code != 0);
