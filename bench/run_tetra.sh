@@ -2,7 +2,7 @@
 # Paper Table 3 on this machine: tet quality (SICN min, mean of the 10 worst, SIGE min, gamma min,
 # inverted, tets, time of `pelvimesh tetra`) of marching cubes + Laplacian / Taubin / HC surfaces
 # (METHOD.md §6 defaults) and of the cold-start fit, same Gmsh settings (pelvimesh tetra's
-# defaults: surface preparation + Gmsh Delaunay + tet improvement), for the three real HRA meshes
+# defaults: surface remeshing + Gmsh Delaunay + tet improvement; TETRA_ARGS adds options), for the three real HRA meshes
 # rasterised as sagittal masks and phantom subjects. Two cases run at a time. Prints markdown.
 #
 #   bench/run_tetra.sh [BUILD_DIR] [WORK_DIR] [ITERATIONS] [PHANTOMS]
@@ -36,19 +36,25 @@ one_case() {  # NAME:LABEL METHOD -> one markdown row in rows/
   row="$WORK/rows/$(printf '%s_%s_%s' "$name" "$label" "$m")"
   if [ "$m" = fit ]; then
     "$P" fit "$WORK/$name.nii.gz" --label "$label" --iterations "$ITER" --threads 1 -o "$stem.stl" --force > /dev/null 2>&1 ||
-      { echo "| $name:$label | $m | fit failed | | | | | | |" > "$row"; return; }
+      { echo "| $name:$label | $m | fit failed | | | | | | | | |" > "$row"; return; }
   else
     "$P" surface "$WORK/$name.nii.gz" --label "$label" --smooth "$m" -o "$stem.stl" --force > /dev/null 2>&1
   fi
-  if "$P" tetra "$stem.stl" -o "$stem.msh" --quality "$stem.json" --force > /dev/null 2> "$stem.err"; then
+  # shellcheck disable=SC2086
+  if "$P" tetra "$stem.stl" -o "$stem.msh" --quality "$stem.json" --force ${TETRA_ARGS:-} > /dev/null 2> "$stem.err"; then
     python3 - "$stem.json" "$name:$label" "$m" > "$row" <<'PY'
 import json, sys
 j = json.load(open(sys.argv[1]))
-print("| %s | %s | %.3f | %.3f | %.3f | %.3f | %d | %d | %.2f |" % (sys.argv[2], sys.argv[3], j["sicn"]["min"],
-      j["sicn"]["mean_worst10"], j["sige"]["min"], j["gamma"]["min"], j["inverted"], j["tets"], j["seconds"]))
+imp = j["improvement"]
+s = (imp["surface_prep"] or [{}])[0]
+prep = "%.1f -> %.1f | %.2f / %.3f" % (s["min_angle_before_deg"], s["min_angle_after_deg"], s["hausdorff_mm"],
+                                       s["mean_distance_mm"]) if s else "- | -"
+print("| %s | %s | %.3f | %.3f | %.3f | %.3f | %d | %d | %s | %.2f (%.2f / %.2f / %.2f) |" % (sys.argv[2], sys.argv[3],
+      j["sicn"]["min"], j["sicn"]["mean_worst10"], j["sige"]["min"], j["gamma"]["min"], j["inverted"], j["tets"], prep,
+      j["seconds"], imp["seconds_prep"], imp["seconds_gmsh"], imp["seconds_improve"]))
 PY
   else
-    echo "| $name:$label | $m | refused: $(head -c 70 "$stem.err" | tr '\n|' '  ')... | | | | | | |" > "$row"
+    echo "| $name:$label | $m | refused: $(head -c 70 "$stem.err" | tr '\n|' '  ')... | | | | | | | | |" > "$row"
   fi
 }
 
@@ -61,6 +67,6 @@ while read -r c m; do
   if [ $((n % 2)) -eq 0 ]; then wait; fi
 done < "$WORK/jobs.txt"
 wait
-echo "| case | surface | SICN min | SICN mean 10 worst | SIGE min | gamma min | inverted | tets | tetra s |"
-echo "|---|---|---|---|---|---|---|---|---|"
+echo "| case | surface | SICN min | SICN mean 10 worst | SIGE min | gamma min | inverted | tets | surface min angle deg | prep Hausdorff / mean mm | tetra s (prep / gmsh / improve) |"
+echo "|---|---|---|---|---|---|---|---|---|---|---|"
 while read -r c m; do cat "$WORK/rows/$(printf '%s_%s_%s' "${c%:*}" "${c#*:}" "$m")"; done < "$WORK/jobs.txt"
