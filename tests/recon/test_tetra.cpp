@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "common/rng.h"
 #include "geometry/icosphere.h"
 #include "geometry/io/mesh_io.h"
 #include "recon/tetra/gmsh_session.h"
@@ -92,6 +93,16 @@ TEST_CASE("tet quality: regular tet is 1, scaled/rotated/translated too; inverte
   CHECK(mid.sicn < 1.0);
   CHECK(mid.gamma > 0.0);
   CHECK(mid.gamma < 1.0);
+}
+
+TEST_CASE("tet_sicn equals tet_quality's SICN (random, flat and inverted tets)") {
+  Rng rng(5);
+  for (int k = 0; k < 200; ++k) {
+    Eigen::Vector3d p[4];
+    for (auto& x : p) x = Eigen::Vector3d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+    if (k % 50 == 0) p[3] = p[0] + 0.5 * (p[1] - p[0]);  // flat: 0
+    CHECK(tet_sicn(p[0], p[1], p[2], p[3]) == tet_quality(p[0], p[1], p[2], p[3]).sicn);
+  }
 }
 
 TEST_CASE("quality stats: min, mean of the 10 worst, histogram") {
@@ -290,16 +301,19 @@ TEST_CASE("real data: what helps the bladder's worst elements (measured, printed
   };
   std::vector<Setting> settings(6);
   settings[0].name = "default";
-  settings[1].name = "threshold 0.5";
+  settings[1].name = "Gmsh optimiser, threshold 0.5";
+  settings[1].options.gmsh_optimize = true;
   settings[1].options.optimize_threshold = 0.5;
-  settings[2].name = "threshold 0.5 + 3 passes";
+  settings[2].name = "Gmsh optimiser, threshold 0.5 + 3 passes";
+  settings[2].options.gmsh_optimize = true;
   settings[2].options.optimize_threshold = 0.5;
   settings[2].options.extra_passes = 3;
   settings[3].name = "HXT";
   settings[3].options.algorithm = TetAlgorithm::hxt;
   settings[4].name = "size 3 mm";
   settings[4].options.element_size = 3.0;
-  settings[5].name = "size 3 mm, threshold 0.5 + 3 passes";
+  settings[5].name = "size 3 mm, Gmsh optimiser, threshold 0.5 + 3 passes";
+  settings[5].options.gmsh_optimize = true;
   settings[5].options.element_size = 3.0;
   settings[5].options.optimize_threshold = 0.5;
   settings[5].options.extra_passes = 3;
