@@ -149,6 +149,16 @@ geo::Mesh prepare_surface(const geo::Mesh& mesh, const SurfacePrepOptions& optio
       if (report) *report = r;
       return mesh;
     }
+    if (std::max(rr.distance_to_input, rr.distance_from_input) > options.max_hausdorff &&
+        options.remesh.feature_tolerance <= 0.0) {
+      // Beyond the shape tolerance (a thin tip or a spike cut off): again, with the input vertices
+      // left farther than half the tolerance pinned in place.
+      geo::RemeshOptions pinned = options.remesh;
+      pinned.feature_tolerance = 0.5 * options.max_hausdorff;
+      geo::RemeshReport pr;
+      geo::Mesh retry = geo::remesh_isotropic(mesh, pinned, &pr);
+      if (std::max(pr.distance_to_input, pr.distance_from_input) <= options.max_hausdorff) out = std::move(retry), rr = pr;
+    }
     r.flips = rr.flips, r.splits = rr.splits, r.collapses = rr.collapses;
     r.target_edge_length = rr.target_edge_length;
     r.distance_to_input = rr.distance_to_input, r.distance_from_input = rr.distance_from_input;

@@ -24,7 +24,10 @@
 // Shape tolerance: the result is accepted only when its sampled Hausdorff distance to the input
 // (vertices, edge midpoints and face centroids of each surface to the other, exact closest
 // points; geo::sampled_distance) is <= max_hausdorff and it is FE-ready (geo::check_mesh).
-// Otherwise (and when the remeshing refuses the input, e.g. genus > 0) the input is returned
+// A remeshing beyond max_hausdorff (the isotropic triangles cut off a thin tip or a spike) is
+// first redone with the input vertices left farther than max_hausdorff / 2 pinned in place
+// (geo::RemeshOptions::feature_tolerance; HRA rectum fit of tests/recon/test_tetra_improve.cpp:
+// Hausdorff 3.04 mm -> 1.43 mm, min angle 27 deg, SICN min 0.45). Otherwise (and when the remeshing refuses the input, e.g. genus > 0) the input is returned
 // unchanged and report.reverted is set; the distances then describe the refused result. So the
 // result is the input or FE-ready.
 // Throws InputError on an empty mesh, a bad index or options out of range.
