@@ -128,21 +128,47 @@ FitResult fit_template(const geo::Mesh& initial, const FitOptions& options, cons
       if (options.untangle && options.untangle_every > 0 && (it + 1) % options.untangle_every == 0 && it + 1 < end)
         V.value = untangle(geo::Mesh{V.value.cast<double>(), F}, result).cast<float>();
     }
-    if (level == options.template_level) {  // the objective at the final positions
-      tape.clear();
-      ad::NoGradGuard no_grad(tape);
-      const optim::ObjectiveTerms terms = optim::evaluate_objective(tape.leaf(V), structure, target, options.objective, rng);
-      result.final_terms = snapshot(options.iterations, terms);
-    }
     positions = V.value;
   }
 
   geo::Mesh canonical{positions.cast<double>(), sphere.F};
   if (options.untangle) {
     canonical.V = untangle(canonical, result);  // also books the pairs left
+    if (result.untangle_events > 0 && result.self_intersections == 0 && options.polish_iterations > 0) {
+      const optim::MeshStructure structure = optim::MeshStructure::from_faces(sphere.F, static_cast<int>(canonical.V.rows()));
+      ad::Parameter<float> V("vertices", canonical.V.cast<float>());
+      optim::Adam<float> adam(optim::ParameterList<float>{&V}, optim::AdamOptions{.lr = options.learning_rate * options.polish_lr_scale});
+      for (int k = 0; k < options.polish_iterations; ++k) {
+        tape.clear();
+        const optim::ObjectiveTerms terms = optim::evaluate_objective(tape.leaf(V), structure, target, options.objective, rng);
+        V.zero_grad();
+        tape.backward(terms.total);
+        adam.step();
+      }
+      geo::Mesh polished{V.value.cast<double>(), sphere.F};
+      const geo::UntangleResult u = geo::untangle(polished);
+      if (u.pairs_after == 0) {
+        if (u.pairs_before > 0) {
+          result.self_intersections_fitted += u.pairs_before;
+          result.untangle_events += 1;
+          result.untangled_vertices += u.moved_vertices;
+          result.untangle_displacement = std::max(result.untangle_displacement, u.max_displacement);
+        }
+        canonical.V = u.mesh.V;
+        result.polished = true;
+      }
+    }
   } else {
     result.self_intersections = static_cast<int>(geo::self_intersections(canonical).size());
     result.self_intersections_fitted = result.self_intersections;
+  }
+  {  // the objective at the output positions
+    const optim::MeshStructure structure = optim::MeshStructure::from_faces(sphere.F, static_cast<int>(canonical.V.rows()));
+    ad::Parameter<float> V("vertices", canonical.V.cast<float>());
+    tape.clear();
+    ad::NoGradGuard no_grad(tape);
+    const optim::ObjectiveTerms terms = optim::evaluate_objective(tape.leaf(V), structure, target, options.objective, rng);
+    result.final_terms = snapshot(options.iterations, terms);
   }
   result.canonical = canonical;
   result.mesh = geo::Mesh{result.frame.to_world(canonical.V), sphere.F};

@@ -71,6 +71,14 @@ struct FitOptions {
   // distance 0.528 / 0.516 mm to the truth, untangling once at the end at 0.483 / 0.521 mm.
   bool untangle = true;
   int untangle_every = 0;
+  // Polish: after an untangling at the end, this many more steps of the fine level from the
+  // untangled positions (Adam, fresh moments, learning_rate x polish_lr_scale) pull the smoothed
+  // patch back onto the target; the result is untangled again if needed and kept only when free
+  // of self-intersections. Measured on the HRA organs as sagittal masks (mean distance to the
+  // truth / max): rectum 0.530 / 12.5 mm -> 0.462 / 6.1 mm (100 steps; 300: 0.462 / 5.2),
+  // uterus 0.390 -> 0.384 mm, bladder unchanged (no fold); docs/fit.md.
+  int polish_iterations = 100;
+  double polish_lr_scale = 0.1;
 };
 
 struct FitLogRow {
@@ -89,6 +97,7 @@ struct FitResult {
   int self_intersections_fitted = 0;   // face pairs found over the run (during it and at the end)
   int self_intersections = 0;          // face pairs left in the result (0: none)
   int untangle_events = 0;             // times untangling was needed
+  bool polished = false;               // the polish after the final untangling was kept
   int untangled_vertices = 0;          // vertex moves of untangling, summed over the events
   double untangle_displacement = 0;    // largest move of one untangling, canonical units
   double seconds = 0;
@@ -101,7 +110,8 @@ using FitProgress = std::function<void(int, double)>;
 // mask     the mask it came from, for DSC logging (may be nullptr)
 // start    optional canonical start positions for the template (hot start), #V x 3; it replaces
 //          start_shape and coarse_levels
-// The final objective terms (final_terms) are those of the optimiser's result, before untangling.
+// The final objective terms (final_terms) are those of the output positions (after untangling
+// and polishing).
 FitResult fit_template(const geo::Mesh& initial, const FitOptions& options, const geo::Mask* mask = nullptr,
                        const geo::MatX3d* start = nullptr, const FitProgress& progress = {});
 

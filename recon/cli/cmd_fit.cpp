@@ -67,6 +67,8 @@ int run_fit(int argc, char** argv) {
     args.option("coarse-levels", 0, "N", "fit N coarser icosphere levels first (coarse-to-fine)", &options.coarse_levels);
     args.flag("no-untangle", "keep self-intersections the optimiser left (default: smooth them away locally)",
               &no_untangle);
+    args.option("polish", 0, "N", "after untangling, N more steps from the untangled surface, kept if it stays clean (default 100; 0: off)",
+                &options.polish_iterations);
     args.option("target", 0, "SURFACE",
                 "initial surface fitted: interpolated (shape-based slice interpolation) or mc (marching cubes)",
                 &target_surface);

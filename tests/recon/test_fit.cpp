@@ -106,7 +106,19 @@ TEST_CASE("cold-start fit on real organs: closer to the true surface than marchi
     // end) about as well, on this grid (bench/bench_fidelity has the table on the MRI grid).
     CHECK(fit_distance < (name == "hra_male_bladder" ? 0.8 : 1.1) * mc_distance);
     CHECK(fit.final_terms.dsc >= 0.96);
-    if (name == "hra_female_uterus") CHECK(fit.self_intersections_fitted > 0);  // so that untangling is exercised
+    if (name == "hra_female_uterus") {
+      CHECK(fit.self_intersections_fitted > 0);  // so that untangling is exercised
+      // ... and the polish after it: kept, and no farther from the truth than the untangled fit.
+      CHECK(fit.polished);
+      recon::FitOptions no_polish = options;
+      no_polish.polish_iterations = 0;
+      const recon::FitResult unpolished = recon::fit_template(target.mesh, no_polish, &target.mask);
+      Rng rng_u(1);
+      const double unpolished_distance = geo::surface_distances(unpolished.mesh, truth, 20000, rng_u).mean_symmetric;
+      MESSAGE(name << ": without the polish " << unpolished_distance << " mm");
+      CHECK(!unpolished.polished);
+      CHECK(fit_distance <= unpolished_distance + 0.01);
+    }
     CHECK(fit.self_intersections == 0);
     const geo::MeshReport report = geo::check_mesh(fit.mesh);
     INFO(report.summary());
