@@ -66,13 +66,14 @@ void PointGrid<T>::build(PointsRef points, double cell) {
   // Counting sort by cell: stable, so equal cells keep increasing original rows.
   start_.assign(cells + 1, 0);
   std::vector<int> cell_id(static_cast<std::size_t>(n));
-  for (Eigen::Index i = 0; i < n; ++i) {
-    int c[3];
-    for (int k = 0; k < 3; ++k) c[k] = clamp_cell((static_cast<double>(points(i, k)) - origin_[k]) * inv_h_, n_[k]);
-    const int id = (c[2] * n_[1] + c[1]) * n_[0] + c[0];
-    cell_id[static_cast<std::size_t>(i)] = id;
-    ++start_[static_cast<std::size_t>(id) + 1];
-  }
+  pm::parallel_for(n, 2048, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+    for (std::ptrdiff_t i = b; i < e; ++i) {
+      int c[3];
+      for (int k = 0; k < 3; ++k) c[k] = clamp_cell((static_cast<double>(points(i, k)) - origin_[k]) * inv_h_, n_[k]);
+      cell_id[static_cast<std::size_t>(i)] = (c[2] * n_[1] + c[1]) * n_[0] + c[0];
+    }
+  });
+  for (const int id : cell_id) ++start_[static_cast<std::size_t>(id) + 1];
   for (std::size_t c = 0; c < cells; ++c) start_[c + 1] += start_[c];
   order_.resize(static_cast<std::size_t>(n));
   xyz_.resize(3 * static_cast<std::size_t>(n));
@@ -327,16 +328,20 @@ void PointGrid<T>::nearest_all(PointsRef queries, std::vector<int>& index, std::
   // Queries by cell (a counting sort, stable); those outside the box go one by one.
   const std::size_t cells = static_cast<std::size_t>(n_[0]) * static_cast<std::size_t>(n_[1]) * static_cast<std::size_t>(n_[2]);
   std::vector<int> cell_of(m), first(cells + 1, 0), order(m), outside;
-  for (std::size_t i = 0; i < m; ++i) {
-    int c[3];
-    bool inside = true;
-    for (int k = 0; k < 3; ++k) {
-      const double f = (static_cast<double>(queries(static_cast<Eigen::Index>(i), k)) - origin_[k]) * inv_h_;
-      inside = inside && f >= 0.0 && f <= n_[k];
-      c[k] = clamp_cell(f, n_[k]);
+  pm::parallel_for(queries.rows(), 2048, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+    for (std::ptrdiff_t i = b; i < e; ++i) {
+      int c[3];
+      bool inside = true;
+      for (int k = 0; k < 3; ++k) {
+        const double f = (static_cast<double>(queries(i, k)) - origin_[k]) * inv_h_;
+        inside = inside && f >= 0.0 && f <= n_[k];
+        c[k] = clamp_cell(f, n_[k]);
+      }
+      cell_of[static_cast<std::size_t>(i)] = inside ? (c[2] * n_[1] + c[1]) * n_[0] + c[0] : -1;
     }
-    cell_of[i] = inside ? (c[2] * n_[1] + c[1]) * n_[0] + c[0] : -1;
-    if (inside) ++first[static_cast<std::size_t>(cell_of[i]) + 1];
+  });
+  for (std::size_t i = 0; i < m; ++i) {
+    if (cell_of[i] >= 0) ++first[static_cast<std::size_t>(cell_of[i]) + 1];
     else outside.push_back(static_cast<int>(i));
   }
   for (std::size_t c = 0; c < cells; ++c) first[c + 1] += first[c];

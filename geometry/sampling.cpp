@@ -16,14 +16,19 @@ void AreaSampler::build(const MatX3d& V, const MatX3i& F) {
   V_ = V;
   F_ = F;
   cdf_.resize(static_cast<std::size_t>(F.rows()));
+  // Face areas in parallel, then their running sum in face order (the same bits either way).
+  pm::parallel_for(F.rows(), 2048, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
+    for (std::ptrdiff_t f = b; f < e; ++f) {
+      const Eigen::Vector3d a = V.row(F(f, 0)), p = V.row(F(f, 1)), c = V.row(F(f, 2));
+      cdf_[static_cast<std::size_t>(f)] = 0.5 * (p - a).cross(c - a).norm();
+    }
+  });
   double total = 0.0;
   last_face_ = -1;
-  for (Eigen::Index f = 0; f < F.rows(); ++f) {
-    const Eigen::Vector3d a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
-    const double area = 0.5 * (b - a).cross(c - a).norm();
-    if (area > 0.0) last_face_ = static_cast<int>(f);
-    total += area;
-    cdf_[static_cast<std::size_t>(f)] = total;
+  for (std::size_t f = 0; f < cdf_.size(); ++f) {
+    if (cdf_[f] > 0.0) last_face_ = static_cast<int>(f);
+    total += cdf_[f];
+    cdf_[f] = total;
   }
   if (!(total > 0.0) || !std::isfinite(total)) throw InputError("sample_surface: surface has zero (or non-finite) total area");
   // Guide table: guide_[j] = the first face whose cumulative area exceeds j / #guide of the total.
