@@ -36,17 +36,26 @@ double sicn_of_edges(const Eigen::Matrix3d& J) {
   return sign(S.determinant()) * 3.0 / (S.norm() * S.inverse().norm());
 }
 
-}  // namespace
-
-TetQuality tet_quality(const Eigen::Vector3d& p1, const Eigen::Vector3d& p2, const Eigen::Vector3d& p3,
-                       const Eigen::Vector3d& p4) {
+// The edge matrix [p2 - p1, p3 - p1, p4 - p1]; its determinant is 6 x the signed volume.
+Eigen::Matrix3d edge_matrix(const Eigen::Vector3d& p1, const Eigen::Vector3d& p2, const Eigen::Vector3d& p3,
+                            const Eigen::Vector3d& p4) {
   Eigen::Matrix3d J;
   J.col(0) = p2 - p1;
   J.col(1) = p3 - p1;
   J.col(2) = p4 - p1;
+  return J;
+}
+
+bool measurable(double det_j) { return det_j != 0.0 && std::isfinite(det_j); }
+
+}  // namespace
+
+TetQuality tet_quality(const Eigen::Vector3d& p1, const Eigen::Vector3d& p2, const Eigen::Vector3d& p3,
+                       const Eigen::Vector3d& p4) {
+  const Eigen::Matrix3d J = edge_matrix(p1, p2, p3, p4);
   const double det_j = J.determinant();
   TetQuality q;
-  if (det_j == 0.0 || !std::isfinite(det_j)) return q;
+  if (!measurable(det_j)) return q;
 
   q.sicn = sicn_of_edges(J);
 
@@ -74,13 +83,8 @@ TetQuality tet_quality(const Eigen::Vector3d& p1, const Eigen::Vector3d& p2, con
 
 double tet_sicn(const Eigen::Vector3d& p1, const Eigen::Vector3d& p2, const Eigen::Vector3d& p3,
                 const Eigen::Vector3d& p4) {
-  Eigen::Matrix3d J;
-  J.col(0) = p2 - p1;
-  J.col(1) = p3 - p1;
-  J.col(2) = p4 - p1;
-  const double det_j = J.determinant();
-  if (det_j == 0.0 || !std::isfinite(det_j)) return 0.0;
-  return sicn_of_edges(J);
+  const Eigen::Matrix3d J = edge_matrix(p1, p2, p3, p4);
+  return measurable(J.determinant()) ? sicn_of_edges(J) : 0.0;
 }
 
 std::vector<TetQuality> tet_qualities(const TetMesh& mesh) {
