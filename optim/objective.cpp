@@ -21,20 +21,28 @@ ObjectiveTerms evaluate_objective(const ad::Tensor<float>& V, const MeshStructur
   if (vertices.rows() != s.num_vertices || vertices.cols() != 3)
     ad::throw_shape_error("evaluate_objective", "expected " + std::to_string(s.num_vertices) + " x 3 vertices, got " + V.shape());
 
-  std::vector<int> matches;
+  // Structure (off the tape): resample the current surface, then the target points nearest to the
+  // samples and to the face centroids in one batch (one pass over the target grid, fuller SIMD
+  // groups), then the samples nearest to the target points.
+  ad::Tensor<float> P = V;
+  if (w.chamfer != 0 && options.mesh_samples > 0) {
+    const geo::SurfaceSamples samples = geo::AreaSampler(vertices.cast<double>(), s.F).sample(options.mesh_samples, rng);
+    P = surface_points(V, s, ad::as_span(samples.face), ad::Matrix<float>(samples.bary.cast<float>()));
+  }
+  const Eigen::Index np = w.chamfer != 0 ? P.value().rows() : 0;
+  const Eigen::Index nf = w.normal != 0 ? s.F.rows() : 0;
+  geo::PointGrid<float>::Points queries(np + nf, 3);
+  if (np > 0) queries.topRows(np) = P.value();
+  for (Eigen::Index f = 0; f < nf; ++f)  // n_gt per face: the normal of the target point nearest to its centroid
+    queries.row(np + f) = (vertices.row(s.F(f, 0)) + vertices.row(s.F(f, 1)) + vertices.row(s.F(f, 2))) / 3.0f;
+  std::vector<int> to_target, matches;
   std::vector<float> squared;  // unused distances of the matches
+  if (np + nf > 0) target.grid.nearest_all(queries, to_target, squared);
   if (w.chamfer != 0) {
-    // Structure: resample the current surface, then match both ways (off the tape).
-    ad::Tensor<float> P = V;
-    if (options.mesh_samples > 0) {
-      const geo::SurfaceSamples samples = geo::AreaSampler(vertices.cast<double>(), s.F).sample(options.mesh_samples, rng);
-      P = surface_points(V, s, ad::as_span(samples.face), ad::Matrix<float>(samples.bary.cast<float>()));
-    }
-    std::vector<int> p_to_q;
-    target.grid.nearest_all(P.value(), p_to_q, squared);
     const geo::PointGrid<float> mesh_grid(P.value());
     mesh_grid.nearest_all(target.points, matches, squared);
-    terms.chamfer = chamfer_loss(P, tape.constant(target.points), p_to_q, matches);
+    terms.chamfer = chamfer_loss(P, tape.constant(target.points), std::span<const int>(to_target.data(), static_cast<std::size_t>(np)),
+                                 matches);
     terms.total = ops::mul(terms.chamfer, static_cast<float>(w.chamfer));
   }
   auto accumulate = [&](ad::Tensor<float>& term, ad::Tensor<float> value, double weight) {
@@ -45,13 +53,8 @@ ObjectiveTerms evaluate_objective(const ad::Tensor<float>& V, const MeshStructur
   if (w.edge != 0) accumulate(terms.edge, edge_loss(V, s), w.edge);
   if (w.laplacian != 0) accumulate(terms.laplacian, laplacian_loss(V, s), w.laplacian);
   if (w.normal != 0) {
-    // n_gt per face: the normal of the target point nearest to the face centroid.
-    geo::PointGrid<float>::Points centroids(s.F.rows(), 3);
-    for (Eigen::Index f = 0; f < s.F.rows(); ++f)
-      centroids.row(f) = (vertices.row(s.F(f, 0)) + vertices.row(s.F(f, 1)) + vertices.row(s.F(f, 2))) / 3.0f;
-    target.grid.nearest_all(centroids, matches, squared);
-    ad::Matrix<float> target_normals(s.F.rows(), 3);
-    for (Eigen::Index f = 0; f < s.F.rows(); ++f) target_normals.row(f) = target.normals.row(matches[static_cast<std::size_t>(f)]);
+    ad::Matrix<float> target_normals(nf, 3);
+    for (Eigen::Index f = 0; f < nf; ++f) target_normals.row(f) = target.normals.row(to_target[static_cast<std::size_t>(np + f)]);
     accumulate(terms.normal, normal_loss(V, s, target_normals), w.normal);
   }
   if (w.normal_consistency != 0) accumulate(terms.normal_consistency, normal_consistency_loss(V, s), w.normal_consistency);
