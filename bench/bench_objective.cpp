@@ -45,19 +45,29 @@ void objective_iteration(benchmark::State& state) {
   optim::Adam<float> adam({&V}, {.lr = 0.01});
   ad::Tape<float> tape;
   Rng rng(2);
+  optim::ObjectiveWorkspace workspace;
   for (auto _ : state) {
     tape.clear();
-    const auto terms = optim::evaluate_objective(tape.leaf(V), s.structure, *s.target, {}, rng);
+    const auto terms = optim::evaluate_objective(tape.leaf(V), s.structure, *s.target, {}, rng, workspace);
     V.zero_grad();
     tape.backward(terms.total);
     adam.step();
   }
 }
 
+// As the objective samples: the area table from float positions, then faces and weights only.
 void sampling_5000(benchmark::State& state) {
   Setup s;
+  const ad::Matrix<float> V = s.sphere.V.cast<float>();
+  geo::AreaSampler sampler;
+  Eigen::VectorXi face;
+  ad::Matrix<float> bary;
   Rng rng(3);
-  for (auto _ : state) benchmark::DoNotOptimize(geo::AreaSampler(s.sphere.V, s.sphere.F).sample(5000, rng).face.data());
+  for (auto _ : state) {
+    sampler.build_table(V, s.sphere.F);
+    sampler.draw(5000, rng, face, bary);
+    benchmark::DoNotOptimize(face.data());
+  }
 }
 
 void nearest_neighbours(benchmark::State& state) {

@@ -14,6 +14,10 @@ void parallel_for_impl(std::ptrdiff_t n, std::ptrdiff_t grain, const RangeFn& fn
       tbb::simple_partitioner());
 }
 
+void parallel_invoke_impl(std::span<const std::function<void()>> tasks) {
+  tbb::parallel_for(std::size_t{0}, tasks.size(), [&](std::size_t i) { tasks[i](); });
+}
+
 struct ThreadLimit::Impl {
   std::unique_ptr<tbb::global_control> control;
 };

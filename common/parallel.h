@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <functional>
 #include <memory>
+#include <span>
 
 namespace pm {
 
@@ -24,6 +25,17 @@ void parallel_for(std::ptrdiff_t n, std::ptrdiff_t grain, F&& fn) {
     return;
   }
   parallel_for_impl(n, grain, RangeFn(std::forward<F>(fn)));
+}
+
+// Runs the tasks concurrently when threads are free (each may use parallel_for inside; idle
+// threads steal from any of them), one after the other in argument order otherwise. They must
+// write disjoint outputs; the result is then the same whatever the thread count.
+void parallel_invoke_impl(std::span<const std::function<void()>> tasks);
+
+template <class... F>
+void parallel_invoke(F&&... tasks) {
+  const std::function<void()> list[] = {std::function<void()>(std::forward<F>(tasks))...};
+  parallel_invoke_impl(list);
 }
 
 // Limits the number of worker threads for the lifetime of the object (CLI --threads).

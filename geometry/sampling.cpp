@@ -11,32 +11,46 @@
 namespace pm::geo {
 
 void AreaSampler::build(const MatX3d& V, const MatX3i& F) {
-  if (F.rows() > 0 && (F.minCoeff() < 0 || F.maxCoeff() >= V.rows()))
-    throw InputError("sample_surface: face index out of range");
+  build_table(V, F);
   V_ = V;
   F_ = F;
-  cdf_.resize(static_cast<std::size_t>(F.rows()));
-  // Face areas in parallel, then their running sum in face order (the same bits either way).
-  pm::parallel_for(F.rows(), 2048, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
-    for (std::ptrdiff_t f = b; f < e; ++f) {
-      const Eigen::Vector3d a = V.row(F(f, 0)), p = V.row(F(f, 1)), c = V.row(F(f, 2));
-      cdf_[static_cast<std::size_t>(f)] = 0.5 * (p - a).cross(c - a).norm();
-    }
-  });
-  double total = 0.0;
+  has_positions_ = true;
+}
+
+template <class Positions>
+void AreaSampler::build_table(const Positions& V, const MatX3i& F) {
+  has_positions_ = false;
   last_face_ = -1;
-  for (std::size_t f = 0; f < cdf_.size(); ++f) {
-    if (cdf_[f] > 0.0) last_face_ = static_cast<int>(f);
-    total += cdf_[f];
-    cdf_[f] = total;
+  if (V.cols() != 3) throw InputError("sample_surface: expected #V x 3 positions");
+  if (F.rows() > 0 && (F.minCoeff() < 0 || F.maxCoeff() >= V.rows()))
+    throw InputError("sample_surface: face index out of range");
+  // Face areas, then their running sum in face order. Serial: at the sizes of an optimisation
+  // step (5120 faces, ~30 us) a parallel loop costs more than it saves.
+  cdf_.resize(static_cast<std::size_t>(F.rows()));
+  double total = 0.0;
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    const Eigen::Vector3d a = V.row(F(f, 0)).template cast<double>().transpose(),
+                          p = V.row(F(f, 1)).template cast<double>().transpose(),
+                          c = V.row(F(f, 2)).template cast<double>().transpose();
+    const double area = 0.5 * (p - a).cross(c - a).norm();
+    if (area > 0.0) last_face_ = static_cast<int>(f);
+    total += area;
+    cdf_[static_cast<std::size_t>(f)] = total;
   }
-  if (!(total > 0.0) || !std::isfinite(total)) throw InputError("sample_surface: surface has zero (or non-finite) total area");
-  // Guide table: guide_[j] = the first face whose cumulative area exceeds j / #guide of the total.
-  const std::size_t bins = cdf_.size();
+  if (!(total > 0.0) || !std::isfinite(total)) {
+    last_face_ = -1;
+    throw InputError("sample_surface: surface has zero (or non-finite) total area");
+  }
+  inverse_total_ = 1.0 / total;
+  // Guide table: guide_[j] = the first face whose cumulative area exceeds j / #bins of the total.
+  // Two bins per face: most bins then hold no face boundary, and the lookup needs no search.
+  // The bin edges need not be exact (face_at walks to the exact face), only increasing.
+  const std::size_t bins = 2 * cdf_.size();
   guide_.resize(bins + 1);
+  const double bin_width = total / static_cast<double>(bins);
   std::size_t f = 0;
   for (std::size_t j = 0; j <= bins; ++j) {
-    const double edge = total * static_cast<double>(j) / static_cast<double>(bins);
+    const double edge = bin_width * static_cast<double>(j);
     while (f < cdf_.size() && cdf_[f] <= edge) ++f;
     guide_[j] = static_cast<int>(f);
   }
@@ -44,43 +58,60 @@ void AreaSampler::build(const MatX3d& V, const MatX3i& F) {
 
 int AreaSampler::face_at(double u) const {
   // The first face whose cumulative area exceeds u, as std::upper_bound finds it: start at the
-  // guide entry of u's bin, then walk (rounding in the bin index may put it one bin off).
+  // guide entry of u's bin, then walk (rounding in the bin index may put it one bin off). One
+  // step forward is taken without a branch: the walk is mostly zero or one step, and a branch
+  // on it would be mispredicted about half the time.
   const std::size_t bins = guide_.size() - 1;
-  const double at = u / cdf_.back() * static_cast<double>(bins);
+  const double at = u * inverse_total_ * static_cast<double>(bins);
   std::size_t f = static_cast<std::size_t>(guide_[std::min(bins, static_cast<std::size_t>(std::max(0.0, at)))]);
   while (f > 0 && cdf_[f - 1] > u) --f;
+  if (f < cdf_.size()) f += cdf_[f] <= u ? 1 : 0;
   while (f < cdf_.size() && cdf_[f] <= u) ++f;
   return f == cdf_.size() ? last_face_ : static_cast<int>(f);
 }
 
+template <class Bary>
+void AreaSampler::draw(int n, Rng& rng, Eigen::VectorXi& face, Bary& bary) const {
+  using Scalar = typename Bary::Scalar;
+  if (n < 0) throw InputError("sample_surface: n must be >= 0, got " + std::to_string(n));
+  if (last_face_ < 0) throw InputError("AreaSampler: draw() before a successful build()");
+  face.resize(n);
+  bary.resize(n, 3);
+  const double total = cdf_.back();
+  for (int i = 0; i < n; ++i) {
+    const double u = rng.uniform();  // stream order: face, then r1, r2
+    const double r1 = std::sqrt(rng.uniform());
+    const double r2 = rng.uniform();
+    face(i) = face_at(u * total);  // never a zero-area face
+    bary(i, 0) = static_cast<Scalar>(1.0 - r1);
+    bary(i, 1) = static_cast<Scalar>(r1 * (1.0 - r2));
+    bary(i, 2) = static_cast<Scalar>(r1 * r2);
+  }
+}
+
 SurfaceSamples AreaSampler::sample(int n, Rng& rng) const {
   if (n < 0) throw InputError("sample_surface: n must be >= 0, got " + std::to_string(n));
-  if (last_face_ < 0) throw InputError("AreaSampler: sample() before a successful build()");
+  if (!has_positions_) throw InputError("AreaSampler: sample() without a successful build() with positions");
   SurfaceSamples s;
+  draw(n, rng, s.face, s.bary);
   s.points.resize(n, 3);
-  s.face.resize(n);
-  s.bary.resize(n, 3);
-  // The draws in stream order (face, then r1, r2 per sample), then the samples in parallel.
-  std::vector<double> draws(3 * static_cast<std::size_t>(n));
-  for (double& d : draws) d = rng.uniform();
-  const double total = cdf_.back();
   pm::parallel_for(n, 1024, [&](std::ptrdiff_t begin, std::ptrdiff_t end) {
     for (std::ptrdiff_t i = begin; i < end; ++i) {
-      const double* r = draws.data() + 3 * i;
-      const int f = face_at(r[0] * total);  // never a zero-area face
-      const double r1 = std::sqrt(r[1]);
-      const double r2 = r[2];
-      const double w0 = 1.0 - r1, w1 = r1 * (1.0 - r2), w2 = r1 * r2;
-      s.face(i) = f;
-      double* w = s.bary.row(i).data();
-      w[0] = w0, w[1] = w1, w[2] = w2;
+      const int f = s.face(i);
+      const double* w = s.bary.row(i).data();
       const double *a = V_.row(F_(f, 0)).data(), *b = V_.row(F_(f, 1)).data(), *c = V_.row(F_(f, 2)).data();
       double* p = s.points.row(i).data();
-      for (int d = 0; d < 3; ++d) p[d] = w0 * a[d] + w1 * b[d] + w2 * c[d];
+      for (int d = 0; d < 3; ++d) p[d] = w[0] * a[d] + w[1] * b[d] + w[2] * c[d];
     }
   });
   return s;
 }
+
+using FloatRows = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+template void AreaSampler::build_table(const MatX3d&, const MatX3i&);
+template void AreaSampler::build_table(const FloatRows&, const MatX3i&);
+template void AreaSampler::draw(int, Rng&, Eigen::VectorXi&, MatX3d&) const;
+template void AreaSampler::draw(int, Rng&, Eigen::VectorXi&, FloatRows&) const;
 
 SurfaceSamples sample_surface(const MatX3d& V, const MatX3i& F, int n, Rng& rng) {
   return AreaSampler(V, F).sample(n, rng);

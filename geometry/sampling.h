@@ -10,8 +10,8 @@
 //   and points uniformly inside a face by the square-root trick
 //     w0 = 1 - sqrt(r1), w1 = sqrt(r1) (1 - r2), w2 = sqrt(r1) r2,   r1, r2 ~ U[0, 1).
 //   Zero-area faces are never drawn. The stream of pm::Rng draws is fixed (face, then r1, r2 per
-//   sample, drawn first), so the same seed gives the same samples; the samples are then computed
-//   in parallel, the same whatever the thread count.
+//   sample), so the same seed gives the same samples; the positions are then computed in
+//   parallel, the same whatever the thread count.
 // Throws InputError if n < 0, an index is out of range, or the total area is zero.
 #pragma once
 
@@ -35,10 +35,20 @@ class AreaSampler {
 public:
   AreaSampler() = default;
   AreaSampler(const MatX3d& V, const MatX3i& F) { build(V, F); }
-
-  // Copies V and F and builds the cumulative-area table; O(#F).
+  // Copies V and F (for sample()) and builds the cumulative-area table; O(#F).
   void build(const MatX3d& V, const MatX3i& F);
+  // The table alone, from double (MatX3d) or float (#V x 3 row-major) positions, areas in double
+  // either way; V is not kept, so draw() works and sample() throws. The table's storage is
+  // reused from the previous build (an optimisation loop rebuilds it every step).
+  template <class Positions>
+  void build_table(const Positions& V, const MatX3i& F);
   SurfaceSamples sample(int n, Rng& rng) const;
+  // The faces and barycentric weights sample() would give for the same stream, without the
+  // positions (for callers that evaluate them, e.g. on an autodiff tape). `bary` is MatX3d or a
+  // float row-major matrix, rounded from the double weights; `face` and `bary` are resized, their
+  // storage reused.
+  template <class Bary>
+  void draw(int n, Rng& rng, Eigen::VectorXi& face, Bary& bary) const;
   double total_area() const { return cdf_.empty() ? 0.0 : cdf_.back(); }
 
 private:
@@ -46,8 +56,10 @@ private:
   MatX3i F_;
   int face_at(double u) const;  // the first face with cdf_ > u (std::upper_bound's answer)
   std::vector<double> cdf_;  // cdf_[f] = area of faces 0..f
-  std::vector<int> guide_;   // #F + 1 bins of equal area: the first face of each (O(1) lookup)
+  std::vector<int> guide_;   // 2 #F + 1 bins of equal area: the first face of each (O(1) lookup)
+  double inverse_total_ = 0;
   int last_face_ = -1;       // the last face of positive area (guards rounding at the top)
+  bool has_positions_ = false;  // built by build(): sample() may evaluate positions
 };
 
 // One-shot: AreaSampler(V, F).sample(n, rng).

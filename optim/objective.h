@@ -9,6 +9,7 @@
 #include "autodiff/autodiff.h"
 #include "common/rng.h"
 #include "geometry/point_grid.h"
+#include "geometry/sampling.h"
 #include "optim/losses/mesh_losses.h"
 
 namespace pm::optim {
@@ -36,13 +37,31 @@ struct ObjectiveOptions {
   int mesh_samples = 5000;  // points resampled on the mesh each evaluation; 0: use the vertices
 };
 
+// The buffers of one evaluation, reused by the next one so that a fit's inner loop allocates
+// nothing: the sampler's table, the samples' faces and weights, the queries and matches, the grid
+// over the mesh samples. Holds nothing that changes a result. One per thread of evaluations.
+struct ObjectiveWorkspace {
+  geo::AreaSampler sampler;
+  Eigen::VectorXi sample_face;
+  ad::Matrix<float> sample_bary;
+  geo::PointGrid<float>::Points queries;  // the mesh samples, then the face centroids
+  std::vector<int> to_target, to_mesh;
+  std::vector<float> squared, squared_mesh;  // distances of the matches (unused)
+  geo::PointGrid<float> mesh_grid;
+  ad::Matrix<float> target_normals;
+};
+
 struct ObjectiveTerms {
   ad::Tensor<float> total, chamfer, edge, laplacian, normal, normal_consistency;
 };
 
 // Evaluates the objective for vertex positions V (#V x 3 on the tape) of a mesh with
 // connectivity `structure`; `rng` draws the mesh samples. The values of every term are on the
-// tape (terms with weight 0 are not computed and stay invalid).
+// tape (terms with weight 0 are not computed and stay invalid). The result does not depend on
+// the workspace (a fresh one gives the same bits) nor on the thread count.
+ObjectiveTerms evaluate_objective(const ad::Tensor<float>& V, const MeshStructure& structure, const Target& target,
+                                  const ObjectiveOptions& options, Rng& rng, ObjectiveWorkspace& workspace);
+// The same with a temporary workspace.
 ObjectiveTerms evaluate_objective(const ad::Tensor<float>& V, const MeshStructure& structure, const Target& target,
                                   const ObjectiveOptions& options, Rng& rng);
 

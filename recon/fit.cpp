@@ -92,6 +92,7 @@ FitResult fit_template(const geo::Mesh& initial, const FitOptions& options, cons
 
   const std::vector<int> budget = level_budget(options.iterations, coarse_levels + 1);
   ad::Tape<float> tape;
+  optim::ObjectiveWorkspace workspace;  // reused by every evaluation below
   int it = 0;
   for (int level = first_level; level <= options.template_level; ++level) {
     const geo::MatX3i& F = hierarchy.levels[static_cast<std::size_t>(level)].F;
@@ -114,7 +115,7 @@ FitResult fit_template(const geo::Mesh& initial, const FitOptions& options, cons
     const int end = it + budget[static_cast<std::size_t>(level - first_level)];
     for (; it < end; ++it) {
       tape.clear();
-      const optim::ObjectiveTerms terms = optim::evaluate_objective(tape.leaf(V), structure, target, options.objective, rng);
+      const optim::ObjectiveTerms terms = optim::evaluate_objective(tape.leaf(V), structure, target, options.objective, rng, workspace);
       V.zero_grad();
       tape.backward(terms.total);
       if (options.log_every > 0 && it % options.log_every == 0) {
@@ -140,7 +141,7 @@ FitResult fit_template(const geo::Mesh& initial, const FitOptions& options, cons
       optim::Adam<float> adam(optim::ParameterList<float>{&V}, optim::AdamOptions{.lr = options.learning_rate * options.polish_lr_scale});
       for (int k = 0; k < options.polish_iterations; ++k) {
         tape.clear();
-        const optim::ObjectiveTerms terms = optim::evaluate_objective(tape.leaf(V), structure, target, options.objective, rng);
+        const optim::ObjectiveTerms terms = optim::evaluate_objective(tape.leaf(V), structure, target, options.objective, rng, workspace);
         V.zero_grad();
         tape.backward(terms.total);
         adam.step();
@@ -167,7 +168,7 @@ FitResult fit_template(const geo::Mesh& initial, const FitOptions& options, cons
     ad::Parameter<float> V("vertices", canonical.V.cast<float>());
     tape.clear();
     ad::NoGradGuard no_grad(tape);
-    const optim::ObjectiveTerms terms = optim::evaluate_objective(tape.leaf(V), structure, target, options.objective, rng);
+    const optim::ObjectiveTerms terms = optim::evaluate_objective(tape.leaf(V), structure, target, options.objective, rng, workspace);
     result.final_terms = snapshot(options.iterations, terms);
   }
   result.canonical = canonical;

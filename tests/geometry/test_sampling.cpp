@@ -110,6 +110,40 @@ TEST_CASE("sampling is deterministic by seed; AreaSampler matches sample_surface
   CHECK(sampler.sample(0, d).points.rows() == 0);
 }
 
+TEST_CASE("draw() gives sample()'s faces and weights; the table from float positions; storage reuse") {
+  const Mesh m = icosphere(3);
+  const AreaSampler full(m.V, m.F);
+  Rng a(5), b(5), c(5);
+  const SurfaceSamples s = full.sample(2000, a);
+  Eigen::VectorXi face;
+  MatX3d bary;
+  full.draw(2000, b, face, bary);
+  CHECK(face == s.face);
+  CHECK(bary == s.bary);
+  // Float positions (as the objective keeps them): the areas are computed in double from the
+  // float values, so the table is the one of the positions cast to double.
+  const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Vf = m.V.cast<float>();
+  AreaSampler table;
+  const Mesh other = icosphere(2);  // a smaller table first: the rebuild must resize, not keep it
+  table.build_table(MatX3d(other.V * 2.0), other.F);
+  table.build_table(Vf, m.F);
+  Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> bary_f;
+  table.draw(2000, c, face, bary_f);
+  Rng d(5);
+  const SurfaceSamples reference = AreaSampler(Vf.cast<double>(), m.F).sample(2000, d);
+  CHECK(face == reference.face);
+  CHECK(bary_f == reference.bary.cast<float>());
+  CHECK(table.total_area() == doctest::Approx(full.total_area()).epsilon(1e-6));
+  Rng e(0);
+  CHECK_THROWS_AS(table.sample(1, e), InputError);  // no positions kept
+  MatX3d flat(3, 3);
+  flat << 0, 0, 0, 1, 1, 1, 2, 2, 2;
+  MatX3i one(1, 3);
+  one << 0, 1, 2;
+  CHECK_THROWS_AS(table.build_table(flat, one), InputError);
+  CHECK_THROWS_AS(table.draw(1, e, face, bary), InputError);  // a failed build leaves no table
+}
+
 TEST_CASE("the face search equals a naive cumulative scan on the same draws (zero-area faces too)") {
   // Faces of very different areas, with degenerate ones among them, first and last included.
   Mesh m = icosphere(3);

@@ -35,14 +35,17 @@ struct Evaluation {
   ad::Matrix<float> grad;
 };
 
-Evaluation evaluate(const Case& c, const geo::MatX3d& start, int threads, std::uint64_t seed) {
+// One evaluation from `start`; with `workspace`, through it (else a fresh one).
+Evaluation evaluate(const Case& c, const geo::MatX3d& start, int threads, std::uint64_t seed,
+                    optim::ObjectiveWorkspace* workspace = nullptr) {
   ThreadLimit limit(threads);
   ad::Parameter<float> V("v", start.cast<float>());
   ad::Tape<float> tape;
   Rng rng(seed);
   optim::ObjectiveOptions options;
   options.weights.normal_consistency = 0.5;
-  const optim::ObjectiveTerms t = optim::evaluate_objective(tape.leaf(V), c.structure, *c.target, options, rng);
+  const optim::ObjectiveTerms t = workspace ? optim::evaluate_objective(tape.leaf(V), c.structure, *c.target, options, rng, *workspace)
+                                            : optim::evaluate_objective(tape.leaf(V), c.structure, *c.target, options, rng);
   tape.backward(t.total);
   return {{t.total.item(), t.chamfer.item(), t.edge.item(), t.laplacian.item(), t.normal.item(),
            t.normal_consistency.item()},
@@ -69,6 +72,21 @@ TEST_CASE("objective: same seed, same bytes, with 1 or 2 threads (cold start and
     CHECK(!same_bytes(one, evaluate(c, *start, 1, 6)));  // the seed does change the samples
     for (float v : one.terms) CHECK(std::isfinite(v));
   }
+}
+
+TEST_CASE("objective: a reused workspace gives the bytes of a fresh one") {
+  const Case c;
+  geo::MatX3d near = c.sphere.V;
+  near.col(0) *= 0.6;
+  near.col(2) *= 0.8;
+  optim::ObjectiveWorkspace workspace;
+  // Alternate shapes and seeds through one workspace: its buffers then hold the other shape's
+  // samples, grid and matches when each evaluation starts.
+  for (int round = 0; round < 2; ++round)
+    for (const geo::MatX3d* start : std::vector<const geo::MatX3d*>{&c.sphere.V, &near}) {
+      const std::uint64_t seed = 7 + static_cast<std::uint64_t>(round);
+      CHECK(same_bytes(evaluate(c, *start, 2, seed, &workspace), evaluate(c, *start, 1, seed)));
+    }
 }
 
 TEST_CASE("objective: the terms drop from the cold start to the fitted shape; bad input") {
