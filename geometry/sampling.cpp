@@ -44,16 +44,24 @@ void AreaSampler::build_table(const Positions& V, const MatX3i& F) {
   inverse_total_ = 1.0 / total;
   // Guide table: guide_[j] = the first face whose cumulative area exceeds j / #bins of the total.
   // Two bins per face: most bins then hold no face boundary, and the lookup needs no search.
-  // The bin edges need not be exact (face_at walks to the exact face), only increasing.
-  const std::size_t bins = 2 * cdf_.size();
-  guide_.resize(bins + 1);
-  const double bin_width = total / static_cast<double>(bins);
-  std::size_t f = 0;
-  for (std::size_t j = 0; j <= bins; ++j) {
-    const double edge = bin_width * static_cast<double>(j);
-    while (f < cdf_.size() && cdf_[f] <= edge) ++f;
-    guide_[j] = static_cast<int>(f);
+  // Face f is the answer for the bins whose edge e_j lies in [cdf_[f-1], cdf_[f]): j from
+  // ceil(cdf_[f-1] / w) to ceil(cdf_[f] / w) - 1. Each face writes the first 4 of its bins
+  // unconditionally (padding past the end), the next face overwrites the excess, and only longer
+  // runs take a loop: no chain of dependent loads, few branches. The edges need not be exact
+  // (face_at walks to the exact face), only increasing.
+  bins_ = 2 * cdf_.size();
+  constexpr std::size_t unrolled = 4;
+  guide_.resize(bins_ + 1 + unrolled);
+  const double bins_per_area = static_cast<double>(bins_) / total;
+  std::size_t begin = 0;
+  for (std::size_t f = 0; f < cdf_.size(); ++f) {
+    const std::size_t end = std::min(bins_ + 1, static_cast<std::size_t>(std::ceil(cdf_[f] * bins_per_area)));
+    const int face = static_cast<int>(f);
+    for (std::size_t k = 0; k < unrolled; ++k) guide_[begin + k] = face;
+    for (std::size_t j = begin + unrolled; j < end; ++j) guide_[j] = face;
+    begin = std::max(begin, end);
   }
+  for (std::size_t j = begin; j <= bins_; ++j) guide_[j] = static_cast<int>(cdf_.size());
 }
 
 int AreaSampler::face_at(double u) const {
@@ -61,9 +69,8 @@ int AreaSampler::face_at(double u) const {
   // guide entry of u's bin, then walk (rounding in the bin index may put it one bin off). One
   // step forward is taken without a branch: the walk is mostly zero or one step, and a branch
   // on it would be mispredicted about half the time.
-  const std::size_t bins = guide_.size() - 1;
-  const double at = u * inverse_total_ * static_cast<double>(bins);
-  std::size_t f = static_cast<std::size_t>(guide_[std::min(bins, static_cast<std::size_t>(std::max(0.0, at)))]);
+  const double at = u * inverse_total_ * static_cast<double>(bins_);
+  std::size_t f = static_cast<std::size_t>(guide_[std::min(bins_, static_cast<std::size_t>(std::max(0.0, at)))]);
   while (f > 0 && cdf_[f - 1] > u) --f;
   if (f < cdf_.size()) f += cdf_[f] <= u ? 1 : 0;
   while (f < cdf_.size() && cdf_[f] <= u) ++f;

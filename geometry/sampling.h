@@ -56,7 +56,8 @@ private:
   MatX3i F_;
   int face_at(double u) const;  // the first face with cdf_ > u (std::upper_bound's answer)
   std::vector<double> cdf_;  // cdf_[f] = area of faces 0..f
-  std::vector<int> guide_;   // 2 #F + 1 bins of equal area: the first face of each (O(1) lookup)
+  std::vector<int> guide_;   // bins_ + 1 bins of equal area: the first face of each (O(1) lookup), then padding
+  std::size_t bins_ = 0;     // 2 #F
   double inverse_total_ = 0;
   int last_face_ = -1;       // the last face of positive area (guards rounding at the top)
   bool has_positions_ = false;  // built by build(): sample() may evaluate positions

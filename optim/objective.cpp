@@ -21,28 +21,36 @@ ObjectiveTerms evaluate_objective(const ad::Tensor<float>& V, const MeshStructur
   if (vertices.rows() != s.num_vertices || vertices.cols() != 3)
     ad::throw_shape_error("evaluate_objective", "expected " + std::to_string(s.num_vertices) + " x 3 vertices, got " + V.shape());
 
-  // Structure (off the tape): resample the current surface. Then three tasks at once: the target
-  // points nearest to the samples and to the face centroids (one batch: one pass over the target
-  // grid, fuller SIMD groups); the samples nearest to the target points (grid over the samples);
-  // and the terms that need no matches (edge, Laplacian, normal consistency), the only task that
-  // touches the tape. The tape order, hence every bit, is the same whatever the thread count.
+  // Structure (off the tape): resample the current surface. Then three tasks at once, off the
+  // tape: (a) the target points nearest to the samples and to the face centroids (one batch: one
+  // pass over the target grid, fuller SIMD groups), then the normal term; (b) the samples nearest
+  // to the target points (grid over the samples); (c) the other terms of V alone. The terms' values
+  // and gradients go on the tape afterwards, in a fixed order: the same bits whatever the threads.
   ad::Tensor<float> P = V;
   if (w.chamfer != 0 && options.mesh_samples > 0) {
     work.sampler.build_table(vertices, s.F);
     work.sampler.draw(options.mesh_samples, rng, work.sample_face, work.sample_bary);
     P = surface_points(V, s, ad::as_span(work.sample_face), work.sample_bary);
   }
-  const ad::Matrix<float>& samples = P.value();  // taken before the tape grows in another task
+  const ad::Matrix<float>& samples = P.value();
   const Eigen::Index np = w.chamfer != 0 ? samples.rows() : 0;
   const Eigen::Index nf = w.normal != 0 ? s.F.rows() : 0;
   work.queries.resize(np + nf, 3);
   if (np > 0) work.queries.topRows(np) = samples;
   for (Eigen::Index f = 0; f < nf; ++f)  // n_gt per face: the normal of the target point nearest to its centroid
     work.queries.row(np + f) = (vertices.row(s.F(f, 0)) + vertices.row(s.F(f, 1)) + vertices.row(s.F(f, 2))) / 3.0f;
-  ad::Tensor<float> edge, laplacian, consistency;
+  const bool gradients = tape.grad_enabled() && tape.needs_grad(V.id());
+  auto gradient = [&](ad::Matrix<float>& g) { return gradients ? &g : nullptr; };
+  float edge = 0, laplacian = 0, normal = 0, consistency = 0;
   pm::parallel_invoke(
       [&] {
-        if (np + nf > 0) target.grid.nearest_all(work.queries, work.to_target, work.squared);
+        if (np + nf == 0) return;
+        target.grid.nearest_all(work.queries, work.to_target, work.squared);
+        if (nf == 0) return;
+        work.target_normals.resize(nf, 3);
+        for (Eigen::Index f = 0; f < nf; ++f)
+          work.target_normals.row(f) = target.normals.row(work.to_target[static_cast<std::size_t>(np + f)]);
+        normal = normal_term(vertices, s, work.target_normals, gradient(work.normal_gradient));
       },
       [&] {
         if (np == 0) return;
@@ -50,9 +58,10 @@ ObjectiveTerms evaluate_objective(const ad::Tensor<float>& V, const MeshStructur
         work.mesh_grid.nearest_all(target.points, work.to_mesh, work.squared_mesh);
       },
       [&] {
-        if (w.edge != 0) edge = edge_loss(V, s);
-        if (w.laplacian != 0) laplacian = laplacian_loss(V, s);
-        if (w.normal_consistency != 0) consistency = normal_consistency_loss(V, s);
+        if (w.edge != 0) edge = edge_term(vertices, s, gradient(work.edge_gradient));
+        if (w.laplacian != 0) laplacian = laplacian_term(vertices, s, gradient(work.laplacian_gradient));
+        if (w.normal_consistency != 0)
+          consistency = normal_consistency_term(vertices, s, gradient(work.consistency_gradient));
       });
   auto accumulate = [&](ad::Tensor<float>& term, ad::Tensor<float> value, double weight) {
     term = value;
@@ -64,15 +73,13 @@ ObjectiveTerms evaluate_objective(const ad::Tensor<float>& V, const MeshStructur
                chamfer_loss(P, tape.constant(target.points),
                             std::span<const int>(work.to_target.data(), static_cast<std::size_t>(np)), work.to_mesh),
                w.chamfer);
-  if (w.edge != 0) accumulate(terms.edge, edge, w.edge);
-  if (w.laplacian != 0) accumulate(terms.laplacian, laplacian, w.laplacian);
-  if (w.normal != 0) {
-    work.target_normals.resize(nf, 3);
-    for (Eigen::Index f = 0; f < nf; ++f)
-      work.target_normals.row(f) = target.normals.row(work.to_target[static_cast<std::size_t>(np + f)]);
-    accumulate(terms.normal, normal_loss(V, s, work.target_normals), w.normal);
-  }
-  if (w.normal_consistency != 0) accumulate(terms.normal_consistency, consistency, w.normal_consistency);
+  if (w.edge != 0) accumulate(terms.edge, record_term("edge_loss", V, edge, work.edge_gradient), w.edge);
+  if (w.laplacian != 0)
+    accumulate(terms.laplacian, record_term("laplacian_loss", V, laplacian, work.laplacian_gradient), w.laplacian);
+  if (w.normal != 0) accumulate(terms.normal, record_term("normal_loss", V, normal, work.normal_gradient), w.normal);
+  if (w.normal_consistency != 0)
+    accumulate(terms.normal_consistency,
+               record_term("normal_consistency_loss", V, consistency, work.consistency_gradient), w.normal_consistency);
   if (!terms.total.valid()) throw InputError("objective: every weight is zero");
   return terms;
 }

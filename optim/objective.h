@@ -39,7 +39,8 @@ struct ObjectiveOptions {
 
 // The buffers of one evaluation, reused by the next one so that a fit's inner loop allocates
 // nothing: the sampler's table, the samples' faces and weights, the queries and matches, the grid
-// over the mesh samples. Holds nothing that changes a result. One per thread of evaluations.
+// over the mesh samples, the terms' gradients before they go on the tape. Holds nothing that
+// changes a result. One per thread of evaluations.
 struct ObjectiveWorkspace {
   geo::AreaSampler sampler;
   Eigen::VectorXi sample_face;
@@ -49,6 +50,7 @@ struct ObjectiveWorkspace {
   std::vector<float> squared, squared_mesh;  // distances of the matches (unused)
   geo::PointGrid<float> mesh_grid;
   ad::Matrix<float> target_normals;
+  ad::Matrix<float> edge_gradient, laplacian_gradient, normal_gradient, consistency_gradient;  // dL/dV of each term
 };
 
 struct ObjectiveTerms {

@@ -57,9 +57,15 @@ struct FaceNormal {
 };
 
 template <class T>
+void check_positions(const char* op, const Matrix<T>& X, const MeshStructure& s) {
+  if (X.rows() != s.num_vertices || X.cols() != 3)
+    ad::throw_shape_error(op, "expected " + std::to_string(s.num_vertices) + " x 3 vertices, got " +
+                                  ad::shape_string(X.rows(), X.cols()));
+}
+
+template <class T>
 void check_vertices(const char* op, const Tensor<T>& V, const MeshStructure& s) {
-  if (V.rows() != s.num_vertices || V.cols() != 3)
-    ad::throw_shape_error(op, "expected " + std::to_string(s.num_vertices) + " x 3 vertices, got " + V.shape());
+  check_positions(op, V.value(), s);
 }
 
 void check_indices(const char* op, ad::IndexSpan index, Index range) {
@@ -165,162 +171,177 @@ Tensor<T> chamfer_loss(const Tensor<T>& P, const Tensor<T>& Q, ad::IndexSpan p_t
   });
 }
 
+namespace {
+
+// A scalar term of V as one node: its kernel computes the value and dL/dV (into n.saved);
+// backward scales dL/dV by the incoming gradient.
+template <class T>
+Node<T>& push_term(const char* op, const Tensor<T>& V) {
+  return V.tape().push(op, {V}, 1, 1);
+}
+
+template <class T>
+Tensor<T> record_pushed_term(Node<T>& n, Tape<T>& t) {
+  return t.record(n, [](Tape<T>& t, const Node<T>& n) { t.grad(n.in[0]) += n.grad(0, 0) * n.saved; });
+}
+
+}  // namespace
+
+template <class T>
+Tensor<T> record_term(const char* op, const Tensor<T>& V, T value, Matrix<T>& gradient) {
+  Node<T>& n = push_term(op, V);
+  n.value(0, 0) = value;
+  if (n.needs_grad) {
+    if (gradient.rows() != V.rows() || gradient.cols() != V.cols())
+      ad::throw_shape_error(op, "gradient " + ad::shape_string(gradient.rows(), gradient.cols()) + " for vertices " + V.shape());
+    n.saved.swap(gradient);
+  }
+  return record_pushed_term(n, V.tape());
+}
+
 // l_e = |V_a - V_b|, m = mean l, L = mean (l - m)^2:
 // dL/dl_e = 2/E (l_e - m) - 2/E^2 sum_k (l_k - m) (the second sum is ~0, kept for exactness);
 // d l_e = <(V_a - V_b) / l_e, dV_a - dV_b> (0 at l_e = 0, as ad::row_norm).
 template <class T>
-Tensor<T> edge_loss(const Tensor<T>& V, const MeshStructure& s) {
-  check_vertices("edge_loss", V, s);
-  Tape<T>& t = V.tape();
-  const Index E = static_cast<Index>(s.edge_a.size());
-  Node<T>& n = t.push("edge_loss", {V}, 1, 1);
-  const Matrix<T>& X = t.value(V);
-  n.saved.resize(E, 1);
+T edge_term(const Matrix<T>& X, const MeshStructure& s, Matrix<T>* gradient) {
+  check_positions("edge_loss", X, s);
+  const std::size_t E = s.edge_a.size();
+  std::vector<T> length(E);
   double total = 0;
-  for (Index e = 0; e < E; ++e) {
-    n.saved(e, 0) = (row3(X, s.edge_a[static_cast<std::size_t>(e)]) - row3(X, s.edge_b[static_cast<std::size_t>(e)])).norm();
-    total += static_cast<double>(n.saved(e, 0));
+  for (std::size_t e = 0; e < E; ++e) {
+    length[e] = (row3(X, s.edge_a[e]) - row3(X, s.edge_b[e])).norm();
+    total += static_cast<double>(length[e]);
   }
   const T mean = static_cast<T>(total / static_cast<double>(E));
   double loss = 0, deviation = 0;
-  for (Index e = 0; e < E; ++e) {
-    const double d = static_cast<double>(n.saved(e, 0) - mean);
+  for (std::size_t e = 0; e < E; ++e) {
+    const double d = static_cast<double>(length[e] - mean);
     loss += d * d;
     deviation += d;
   }
-  n.value(0, 0) = static_cast<T>(loss / static_cast<double>(E));
-  n.p[0] = static_cast<double>(mean);
-  n.p[1] = deviation / static_cast<double>(E);
-  t.store_ints(n, 0, s.edge_a);
-  t.store_ints(n, 1, s.edge_b);
-  return t.record(n, [](Tape<T>& t, const Node<T>& n) {
-    const Matrix<T>& X = t.value(n.in[0]);
-    Matrix<T>& gV = t.grad(n.in[0]);
-    const auto a = t.ints(n, 0), b = t.ints(n, 1);
-    const Index E = n.saved.rows();
-    const T mean = static_cast<T>(n.p[0]), mean_deviation = static_cast<T>(n.p[1]);
-    const T scale = 2 * n.grad(0, 0) / static_cast<T>(E);
-    for (Index e = 0; e < E; ++e) {
-      const T l = n.saved(e, 0);
+  if (gradient) {
+    gradient->setZero(X.rows(), 3);
+    const T mean_deviation = static_cast<T>(deviation / static_cast<double>(E));
+    const T scale = T(2) / static_cast<T>(E);
+    for (std::size_t e = 0; e < E; ++e) {
+      const T l = length[e];
       if (!(l > 0)) continue;
-      const std::size_t k = static_cast<std::size_t>(e);
-      const Vec3<T> g = (scale * (l - mean - mean_deviation) / l) * (row3(X, a[k]) - row3(X, b[k]));
-      row3(gV, a[k]) += g;
-      row3(gV, b[k]) -= g;
+      const int a = s.edge_a[e], b = s.edge_b[e];
+      const Vec3<T> g = (scale * (l - mean - mean_deviation) / l) * (row3(X, a) - row3(X, b));
+      row3(*gradient, a) += g;
+      row3(*gradient, b) -= g;
     }
-  });
+  }
+  return static_cast<T>(loss / static_cast<double>(E));
+}
+
+template <class T>
+Tensor<T> edge_loss(const Tensor<T>& V, const MeshStructure& s) {
+  check_vertices("edge_loss", V, s);
+  Node<T>& n = push_term("edge_loss", V);
+  n.value(0, 0) = edge_term(V.value(), s, n.needs_grad ? &n.saved : nullptr);
+  return record_pushed_term(n, V.tape());
 }
 
 // d_i = V_i - 1/|N_i| sum_{j in N_i} V_j (d_i = V_i for an isolated vertex), L = mean |d_i|^2:
-// gV_i += 2 g d_i / #V, gV_j -= 2 g d_i / (#V |N_i|). The node keeps the one-ring neighbours
-// (int slot 0), their offsets per vertex (slot 1) and d (saved).
+// dL/dV_i += 2 d_i / #V, dL/dV_j -= 2 d_i / (#V |N_i|).
 template <class T>
-Tensor<T> laplacian_loss(const Tensor<T>& V, const MeshStructure& s) {
-  check_vertices("laplacian_loss", V, s);
-  Tape<T>& t = V.tape();
+T laplacian_term(const Matrix<T>& X, const MeshStructure& s, Matrix<T>* gradient) {
+  check_positions("laplacian_loss", X, s);
   const Index nv = s.num_vertices;
-  Node<T>& n = t.push("laplacian_loss", {V}, 1, 1);
-  std::vector<int>& offsets = t.scratch_ints(0);
-  offsets.assign(static_cast<std::size_t>(nv) + 1, 0);
-  for (std::size_t k = 0; k < s.ring_vertex.size(); ++k) {
-    PELVIMESH_ASSERT(k == 0 || s.ring_vertex[k - 1] <= s.ring_vertex[k]);  // grouped by vertex
-    ++offsets[static_cast<std::size_t>(s.ring_vertex[k]) + 1];
-  }
-  for (Index i = 0; i < nv; ++i) offsets[static_cast<std::size_t>(i) + 1] += offsets[static_cast<std::size_t>(i)];
-  const Matrix<T>& X = t.value(V);
-  n.saved.resize(nv, 3);
+  PELVIMESH_ASSERT(static_cast<Index>(s.ring_offset.size()) == nv + 1);
+  if (gradient) gradient->setZero(nv, 3);
+  const T scale = T(2) / static_cast<T>(nv);
   double total = 0;
   for (Index i = 0; i < nv; ++i) {
-    const int k0 = offsets[static_cast<std::size_t>(i)], k1 = offsets[static_cast<std::size_t>(i) + 1];
+    const int k0 = s.ring_offset[static_cast<std::size_t>(i)], k1 = s.ring_offset[static_cast<std::size_t>(i) + 1];
     Vec3<T> ring = Vec3<T>::Zero();
     for (int k = k0; k < k1; ++k) ring += row3(X, s.ring_neighbor[static_cast<std::size_t>(k)]);
     if (k1 > k0) ring /= static_cast<T>(k1 - k0);
-    row3(n.saved, i) = row3(X, i) - ring;
-    total += static_cast<double>(row3(n.saved, i).squaredNorm());
+    const Vec3<T> d = row3(X, i) - ring;
+    total += static_cast<double>(d.squaredNorm());
+    if (!gradient) continue;
+    const Vec3<T> g = scale * d;
+    row3(*gradient, i) += g;
+    if (k1 == k0) continue;
+    const Vec3<T> share = g / static_cast<T>(k1 - k0);
+    for (int k = k0; k < k1; ++k) row3(*gradient, s.ring_neighbor[static_cast<std::size_t>(k)]) -= share;
   }
-  n.value(0, 0) = static_cast<T>(total / static_cast<double>(nv));
-  t.store_ints(n, 0, s.ring_neighbor);
-  t.store_ints(n, 1, offsets);
-  return t.record(n, [](Tape<T>& t, const Node<T>& n) {
-    Matrix<T>& gV = t.grad(n.in[0]);
-    const auto neighbor = t.ints(n, 0), offsets = t.ints(n, 1);
-    const Index nv = n.saved.rows();
-    const T scale = 2 * n.grad(0, 0) / static_cast<T>(nv);
-    for (Index i = 0; i < nv; ++i) {
-      const Vec3<T> g = scale * row3(n.saved, i);
-      row3(gV, i) += g;
-      const int k0 = offsets[static_cast<std::size_t>(i)], k1 = offsets[static_cast<std::size_t>(i) + 1];
-      if (k1 == k0) continue;
-      const Vec3<T> share = g / static_cast<T>(k1 - k0);
-      for (int k = k0; k < k1; ++k) row3(gV, neighbor[static_cast<std::size_t>(k)]) -= share;
-    }
-  });
+  return static_cast<T>(total / static_cast<double>(nv));
 }
 
-// L = 1 - 1/#F sum_f <n_f, t_f>  ->  dL/dn_f = -g t_f / #F, then through FaceNormal.
+template <class T>
+Tensor<T> laplacian_loss(const Tensor<T>& V, const MeshStructure& s) {
+  check_vertices("laplacian_loss", V, s);
+  Node<T>& n = push_term("laplacian_loss", V);
+  n.value(0, 0) = laplacian_term(V.value(), s, n.needs_grad ? &n.saved : nullptr);
+  return record_pushed_term(n, V.tape());
+}
+
+// L = 1 - 1/#F sum_f <n_f, t_f>  ->  dL/dn_f = -t_f / #F, then through FaceNormal.
+template <class T>
+T normal_term(const Matrix<T>& X, const MeshStructure& s, const Matrix<T>& target_normals, Matrix<T>* gradient) {
+  if (target_normals.rows() != s.F.rows() || target_normals.cols() != 3)
+    ad::throw_shape_error("normal_loss", "expected one target normal per face");
+  check_positions("normal_loss", X, s);
+  if (gradient) gradient->setZero(X.rows(), 3);
+  const T scale = T(-1) / static_cast<T>(s.F.rows());
+  double total = 0;
+  for (Index f = 0; f < s.F.rows(); ++f) {
+    const int* corner = s.F.row(f).data();
+    const FaceNormal<T> normal(X, corner);
+    total += static_cast<double>(normal.n.dot(row3(target_normals, f)));
+    if (gradient) normal.backward(scale * row3(target_normals, f), corner, *gradient);
+  }
+  return static_cast<T>(1.0 - total / static_cast<double>(s.F.rows()));
+}
+
 template <class T>
 Tensor<T> normal_loss(const Tensor<T>& V, const MeshStructure& s, const Matrix<T>& target_normals) {
   if (target_normals.rows() != s.F.rows() || target_normals.cols() != 3)
     ad::throw_shape_error("normal_loss", "expected one target normal per face");
   check_vertices("normal_loss", V, s);
-  Tape<T>& t = V.tape();
-  Node<T>& n = t.push("normal_loss", {V}, 1, 1);
-  const Matrix<T>& X = t.value(V);
-  double total = 0;
-  for (Index f = 0; f < s.F.rows(); ++f)
-    total += static_cast<double>(FaceNormal<T>(X, s.F.row(f).data()).n.dot(row3(target_normals, f)));
-  n.value(0, 0) = static_cast<T>(1.0 - total / static_cast<double>(s.F.rows()));
-  n.saved = target_normals;
-  t.store_ints(n, 0, corners(s));
-  return t.record(n, [](Tape<T>& t, const Node<T>& n) {
-    const Matrix<T>& X = t.value(n.in[0]);
-    const int* c = t.ints(n, 0).data();
-    Matrix<T>& gV = t.grad(n.in[0]);
-    const T scale = -n.grad(0, 0) / static_cast<T>(n.saved.rows());
-    for (Index f = 0; f < n.saved.rows(); ++f)
-      FaceNormal<T>(X, c + 3 * f).backward(scale * row3(n.saved, f), c + 3 * f, gV);
-  });
+  Node<T>& n = push_term("normal_loss", V);
+  n.value(0, 0) = normal_term(V.value(), s, target_normals, n.needs_grad ? &n.saved : nullptr);
+  return record_pushed_term(n, V.tape());
 }
 
 // L = 1 - 1/#P sum_(f,g) <n_f, n_g> over the face pairs of interior edges (0 when there are
-// none): dL/dn_f = -g/#P sum of the partner normals of f, then through FaceNormal. The node keeps
-// F (int slot 0), the pairs flattened (slot 1) and the unit normals (saved).
+// none): dL/dn_f = -1/#P sum of the partner normals of f, then through FaceNormal.
+template <class T>
+T normal_consistency_term(const Matrix<T>& X, const MeshStructure& s, Matrix<T>* gradient) {
+  check_positions("normal_consistency_loss", X, s);
+  const Index nf = s.F.rows();
+  Matrix<T> normals(nf, 3);
+  for (Index f = 0; f < nf; ++f) row3(normals, f) = FaceNormal<T>(X, s.F.row(f).data()).n;
+  const std::size_t pairs = s.face_pair_a.size();
+  double total = 0;
+  for (std::size_t k = 0; k < pairs; ++k)
+    total += static_cast<double>(row3(normals, s.face_pair_a[k]).dot(row3(normals, s.face_pair_b[k])));
+  if (gradient) {
+    gradient->setZero(X.rows(), 3);
+    if (pairs > 0) {
+      const T scale = T(-1) / static_cast<T>(pairs);
+      Matrix<T> G = Matrix<T>::Zero(nf, 3);  // dL/dn per face
+      for (std::size_t k = 0; k < pairs; ++k) {
+        row3(G, s.face_pair_a[k]) += scale * row3(normals, s.face_pair_b[k]);
+        row3(G, s.face_pair_b[k]) += scale * row3(normals, s.face_pair_a[k]);
+      }
+      for (Index f = 0; f < nf; ++f) {
+        const int* corner = s.F.row(f).data();
+        FaceNormal<T>(X, corner).backward(row3(G, f), corner, *gradient);
+      }
+    }
+  }
+  return pairs == 0 ? T(0) : static_cast<T>(1.0 - total / static_cast<double>(pairs));
+}
+
 template <class T>
 Tensor<T> normal_consistency_loss(const Tensor<T>& V, const MeshStructure& s) {
   check_vertices("normal_consistency_loss", V, s);
-  Tape<T>& t = V.tape();
-  Node<T>& n = t.push("normal_consistency_loss", {V}, 1, 1);
-  const Matrix<T>& X = t.value(V);
-  n.saved.resize(s.F.rows(), 3);
-  for (Index f = 0; f < s.F.rows(); ++f) row3(n.saved, f) = FaceNormal<T>(X, s.F.row(f).data()).n;
-  const std::size_t pairs = s.face_pair_a.size();
-  std::vector<int>& flat = t.scratch_ints(0);
-  flat.resize(2 * pairs);
-  double total = 0;
-  for (std::size_t k = 0; k < pairs; ++k) {
-    flat[2 * k] = s.face_pair_a[k];
-    flat[2 * k + 1] = s.face_pair_b[k];
-    total += static_cast<double>(row3(n.saved, s.face_pair_a[k]).dot(row3(n.saved, s.face_pair_b[k])));
-  }
-  n.value(0, 0) = pairs == 0 ? T(0) : static_cast<T>(1.0 - total / static_cast<double>(pairs));
-  t.store_ints(n, 0, corners(s));
-  t.store_ints(n, 1, flat);
-  return t.record(n, [](Tape<T>& t, const Node<T>& n) {
-    const auto pair = t.ints(n, 1);
-    const std::size_t pairs = pair.size() / 2;
-    if (pairs == 0) return;
-    const T scale = -n.grad(0, 0) / static_cast<T>(pairs);
-    Matrix<T>& G = t.scratch();  // dL/dn per face
-    G.setZero(n.saved.rows(), 3);
-    for (std::size_t k = 0; k < pairs; ++k) {
-      row3(G, pair[2 * k]) += scale * row3(n.saved, pair[2 * k + 1]);
-      row3(G, pair[2 * k + 1]) += scale * row3(n.saved, pair[2 * k]);
-    }
-    const Matrix<T>& X = t.value(n.in[0]);
-    const int* c = t.ints(n, 0).data();
-    Matrix<T>& gV = t.grad(n.in[0]);
-    for (Index f = 0; f < n.saved.rows(); ++f) FaceNormal<T>(X, c + 3 * f).backward(row3(G, f), c + 3 * f, gV);
-  });
+  Node<T>& n = push_term("normal_consistency_loss", V);
+  n.value(0, 0) = normal_consistency_term(V.value(), s, n.needs_grad ? &n.saved : nullptr);
+  return record_pushed_term(n, V.tape());
 }
 
 #define PM_INSTANTIATE(T)                                                                                 \
@@ -330,7 +351,12 @@ Tensor<T> normal_consistency_loss(const Tensor<T>& V, const MeshStructure& s) {
   template Tensor<T> edge_loss(const Tensor<T>&, const MeshStructure&);                                   \
   template Tensor<T> laplacian_loss(const Tensor<T>&, const MeshStructure&);                              \
   template Tensor<T> normal_loss(const Tensor<T>&, const MeshStructure&, const Matrix<T>&);               \
-  template Tensor<T> normal_consistency_loss(const Tensor<T>&, const MeshStructure&);
+  template Tensor<T> normal_consistency_loss(const Tensor<T>&, const MeshStructure&);                     \
+  template T edge_term(const Matrix<T>&, const MeshStructure&, Matrix<T>*);                               \
+  template T laplacian_term(const Matrix<T>&, const MeshStructure&, Matrix<T>*);                          \
+  template T normal_term(const Matrix<T>&, const MeshStructure&, const Matrix<T>&, Matrix<T>*);           \
+  template T normal_consistency_term(const Matrix<T>&, const MeshStructure&, Matrix<T>*);                 \
+  template Tensor<T> record_term(const char*, const Tensor<T>&, T, Matrix<T>&);
 PM_INSTANTIATE(float)
 PM_INSTANTIATE(double)
 

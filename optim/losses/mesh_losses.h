@@ -6,6 +6,8 @@
 //   structure  connectivity (MeshStructure), off the tape
 // Each function records ONE tape node (a fused kernel: forward value and a captureless backward,
 // serial loops, so the bits do not depend on the thread count); sums are accumulated in double.
+// The scalar terms of V alone (edge, Laplacian, normal, normal consistency) compute dL/dV with
+// their value, in one pass, and their backward only scales it.
 // Empty inputs: a mesh always has faces and edges (MeshStructure refuses empty F); a point set
 // may not be empty (chamfer_loss throws ShapeError). ShapeError also for V not
 // structure.num_vertices x 3, and for face or match indices out of range.
@@ -52,5 +54,22 @@ ad::Tensor<T> normal_loss(const ad::Tensor<T>& V, const MeshStructure& structure
 // 1 - <n_f, n_g> for the two faces f, g of the edge; 0 for a mesh without interior edges.
 template <class T>
 ad::Tensor<T> normal_consistency_loss(const ad::Tensor<T>& V, const MeshStructure& structure);
+
+// The scalar terms off the tape: the value, and dL/dV into *gradient (#V x 3, overwritten) unless
+// it is null. They are the kernels of the tape ops above (one implementation each), pure
+// functions of their arguments, so several may run at once on different threads (the objective
+// runs them next to its neighbour searches). record_term puts such a result on V's tape as one
+// node whose backward adds g * gradient (the gradient's storage is swapped into the node).
+template <class T>
+T edge_term(const ad::Matrix<T>& V, const MeshStructure& structure, ad::Matrix<T>* gradient);
+template <class T>
+T laplacian_term(const ad::Matrix<T>& V, const MeshStructure& structure, ad::Matrix<T>* gradient);
+template <class T>
+T normal_term(const ad::Matrix<T>& V, const MeshStructure& structure, const ad::Matrix<T>& target_normals,
+              ad::Matrix<T>* gradient);
+template <class T>
+T normal_consistency_term(const ad::Matrix<T>& V, const MeshStructure& structure, ad::Matrix<T>* gradient);
+template <class T>
+ad::Tensor<T> record_term(const char* op, const ad::Tensor<T>& V, T value, ad::Matrix<T>& gradient);
 
 }  // namespace pm::optim

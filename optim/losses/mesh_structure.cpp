@@ -19,11 +19,14 @@ MeshStructure MeshStructure::from_faces(const geo::MatX3i& F, int num_vertices) 
   for (int k = 0; k < 3; ++k)
     for (Eigen::Index f = 0; f < F.rows(); ++f) s.corner[k].push_back(F(f, k));
   const auto rings = geo::vertex_neighbors(F, num_vertices);
-  for (int i = 0; i < num_vertices; ++i)
+  s.ring_offset.push_back(0);
+  for (int i = 0; i < num_vertices; ++i) {
     for (int j : rings[static_cast<std::size_t>(i)]) {
       s.ring_vertex.push_back(i);
       s.ring_neighbor.push_back(j);
     }
+    s.ring_offset.push_back(static_cast<int>(s.ring_neighbor.size()));
+  }
   const geo::MatX3i adjacent = geo::face_adjacency(F);
   for (Eigen::Index f = 0; f < F.rows(); ++f)
     for (int k = 0; k < 3; ++k) {

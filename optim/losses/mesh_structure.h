@@ -16,6 +16,7 @@ struct MeshStructure {
   std::vector<int> corner[3];       // F's columns, #F each (for gathers)
   std::vector<int> ring_vertex;     // one-ring pairs flattened: vertex i repeated |N(i)| times ...
   std::vector<int> ring_neighbor;   // ... next to each neighbour j, sorted by (i, j)
+  std::vector<int> ring_offset;     // #V + 1: the neighbours of i are ring_neighbor[ring_offset[i], ring_offset[i + 1])
   std::vector<int> face_pair_a, face_pair_b;  // the two faces of every interior edge
 
   // Throws InputError if F is empty or indexes outside [0, num_vertices).

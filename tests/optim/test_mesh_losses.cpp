@@ -258,3 +258,42 @@ TEST_CASE("fused losses: isolated vertices, open meshes, degenerate faces, const
   CHECK(optim::normal_consistency_loss(Tf, s).item() ==
         doctest::Approx(optim::normal_consistency_loss(Td, s).item()).epsilon(1e-4));
 }
+
+TEST_CASE("the scalar terms off the tape, recorded with record_term, are the tape ops bit for bit") {
+  Octahedron o;
+  const auto s = optim::MeshStructure::from_faces(o.F, 6);
+  Rng rng(77);
+  Md target = random_matrix(8, 3, rng);
+  target.rowwise().normalize();
+  // Each term two ways: the tape op, and its kernel off the tape, then put on the tape.
+  auto both = [&](const char* op, auto tape_op, auto kernel) {
+    CAPTURE(op);
+    ad::Parameter<double> A("a", o.V), B("b", o.V);
+    ad::Tape<double> ta, tb;
+    const TensorD la = tape_op(ta.leaf(A));
+    ta.backward(ad::mul(la, 0.7));
+    Md gradient;
+    const double value = kernel(o.V, &gradient);
+    CHECK(kernel(o.V, nullptr) == value);  // the value does not depend on the gradient request
+    const TensorD lb = optim::record_term(op, tb.leaf(B), value, gradient);
+    tb.backward(ad::mul(lb, 0.7));
+    CHECK(la.item() == lb.item());
+    CHECK(A.grad == B.grad);
+    CHECK(A.grad.norm() > 0);
+  };
+  both("edge_loss", [&](const TensorD& V) { return optim::edge_loss(V, s); },
+       [&](const Md& V, Md* g) { return optim::edge_term(V, s, g); });
+  both("laplacian_loss", [&](const TensorD& V) { return optim::laplacian_loss(V, s); },
+       [&](const Md& V, Md* g) { return optim::laplacian_term(V, s, g); });
+  both("normal_loss", [&](const TensorD& V) { return optim::normal_loss(V, s, target); },
+       [&](const Md& V, Md* g) { return optim::normal_term(V, s, target, g); });
+  both("normal_consistency_loss", [&](const TensorD& V) { return optim::normal_consistency_loss(V, s); },
+       [&](const Md& V, Md* g) { return optim::normal_consistency_term(V, s, g); });
+  // Wrong shapes: positions of another mesh, a gradient of the wrong size.
+  Md gradient;
+  CHECK_THROWS_AS(optim::edge_term(Md(Md::Zero(5, 3)), s, &gradient), ad::ShapeError);
+  ad::Parameter<double> P("p", o.V);
+  ad::Tape<double> t;
+  Md wrong = Md::Zero(5, 3);
+  CHECK_THROWS_AS(optim::record_term("edge_loss", t.leaf(P), 0.0, wrong), ad::ShapeError);
+}
