@@ -12,6 +12,7 @@
 #include <zlib.h>
 
 #include "common/error.h"
+#include "common/memory.h"
 
 namespace pm {
 
@@ -39,8 +40,9 @@ Bytes gunzip(const Bytes& data, const std::string& path, std::uint64_t max_bytes
   if (inflateInit2(&zs, 16 + MAX_WBITS) != Z_OK) throw FileError(path, "zlib initialisation failed");
   zs.next_in = const_cast<Bytef*>(data.data());
   zs.avail_in = static_cast<uInt>(data.size());
-  // Inflate straight into the output, sized from the gzip trailer (ISIZE, the last member's size
-  // mod 2^32) and grown when that guess is short.
+  // Inflate through a small buffer appended to the output, whose capacity is reserved from the
+  // gzip trailer (ISIZE, the last member's size mod 2^32): the output is written once, never
+  // zero-filled first (a CT label map inflates to ~40 MB).
   std::uint64_t guess = 1 << 16;
   if (data.size() >= 18) {
     std::uint32_t isize;
@@ -48,35 +50,38 @@ Bytes gunzip(const Bytes& data, const std::string& path, std::uint64_t max_bytes
     // Deflate never exceeds a ratio of 1032:1, so a corrupt trailer cannot ask for more.
     guess = std::max<std::uint64_t>(guess, std::min<std::uint64_t>(isize + 1ULL, 1032ULL * data.size()));
   }
-  Bytes out(static_cast<std::size_t>(std::min(guess, max_bytes + 1)));
-  std::size_t produced = 0;
+  Bytes out;
+  out.reserve(static_cast<std::size_t>(std::min(guess, max_bytes + 1)));
+  advise_huge_pages(out.data(), out.capacity());
+  std::vector<std::uint8_t> chunk(1 << 18);
+  std::uint64_t produced = 0;
   for (;;) {
-    if (produced == out.size()) out.resize(static_cast<std::size_t>(std::min<std::uint64_t>(2 * out.size(), max_bytes + 1)));
-    zs.next_out = out.data() + produced;
-    const std::size_t room = std::min<std::size_t>(out.size() - produced, 1u << 30);
-    zs.avail_out = static_cast<uInt>(room);
+    zs.next_out = chunk.data();
+    zs.avail_out = static_cast<uInt>(chunk.size());
     const int ret = inflate(&zs, Z_NO_FLUSH);
-    const std::size_t got = room - zs.avail_out;
+    const std::size_t got = chunk.size() - zs.avail_out;
     produced += got;
     std::string problem;
     if (produced > max_bytes)
       (problem = "inflated size exceeds the limit of ").append(std::to_string(max_bytes)).append(" bytes");
-    else if (ret == Z_STREAM_END) {
-      // Concatenated members are valid gzip; trailing zero padding is ignored.
-      while (zs.avail_in > 0 && *zs.next_in == 0) ++zs.next_in, --zs.avail_in;
-      if (zs.avail_in == 0) break;
-      if (inflateReset(&zs) != Z_OK) problem = "corrupt gzip data";
-    } else if (ret == Z_BUF_ERROR || (ret == Z_OK && zs.avail_in == 0 && got < room))
-      problem = "truncated gzip data";
-    else if (ret != Z_OK)
-      problem = "corrupt gzip data";
+    else {
+      out.insert(out.end(), chunk.begin(), chunk.begin() + static_cast<std::ptrdiff_t>(got));
+      if (ret == Z_STREAM_END) {
+        // Concatenated members are valid gzip; trailing zero padding is ignored.
+        while (zs.avail_in > 0 && *zs.next_in == 0) ++zs.next_in, --zs.avail_in;
+        if (zs.avail_in == 0) break;
+        if (inflateReset(&zs) != Z_OK) problem = "corrupt gzip data";
+      } else if (ret == Z_BUF_ERROR || (ret == Z_OK && zs.avail_in == 0 && got < chunk.size()))
+        problem = "truncated gzip data";
+      else if (ret != Z_OK)
+        problem = "corrupt gzip data";
+    }
     if (!problem.empty()) {
       inflateEnd(&zs);
       throw FileError(path, problem);
     }
   }
   inflateEnd(&zs);
-  out.resize(produced);
   return out;
 }
 

@@ -10,6 +10,7 @@
 #include <Eigen/Dense>
 
 #include "common/error.h"
+#include "common/memory.h"
 
 namespace pm::geo {
 namespace {
@@ -186,13 +187,18 @@ Parsed parse(const std::string& path) {
   return p;
 }
 
+// Whether the header's scl_slope / scl_inter change the stored values.
+bool is_scaled(const NiftiInfo& info) {
+  return info.scl_slope != 0.0 && std::isfinite(info.scl_slope) && std::isfinite(info.scl_inter) &&
+         !(info.scl_slope == 1.0 && info.scl_inter == 0.0);
+}
+
 // Calls fn(index, value as double) for every voxel, swapped and scaled.
 template <class Fn>
 void for_each_value(const Parsed& p, Fn&& fn) {
   const NiftiInfo& info = p.info;
   const std::size_t n = static_cast<std::size_t>(p.dims[0]) * p.dims[1] * p.dims[2];
-  const bool scaled = info.scl_slope != 0.0 && std::isfinite(info.scl_slope) && std::isfinite(info.scl_inter) &&
-                      !(info.scl_slope == 1.0 && info.scl_inter == 0.0);
+  const bool scaled = is_scaled(info);
   auto run = [&](auto tag) {
     using T = decltype(tag);
     const std::size_t base = static_cast<std::size_t>(info.vox_offset);
@@ -369,24 +375,56 @@ std::string orientation_code(const Eigen::Matrix4d& A) {
 
 NiftiInfo read_nifti_info(const std::string& path) { return parse(path).info; }
 
-LabelMap read_label_map(const std::string& path) {
+// Unscaled integers of at most 32 bits are labels as they are: converted without checks.
+template <class T>
+void convert_integers(const Parsed& p, std::vector<std::int32_t>& out) {
+  const std::uint8_t* src = p.bytes.data() + static_cast<std::size_t>(p.info.vox_offset);
+  PELVIMESH_ASSERT(static_cast<std::size_t>(p.info.vox_offset) + out.size() * sizeof(T) <= p.bytes.size());  // checked by parse()
+  const bool swap = p.info.byte_swapped;
+  for (std::size_t v = 0; v < out.size(); ++v, src += sizeof(T)) {
+    std::uint8_t bytes[sizeof(T)];
+    std::memcpy(bytes, src, sizeof(T));
+    if (swap) std::reverse(bytes, bytes + sizeof(T));
+    T value;
+    std::memcpy(&value, bytes, sizeof(T));
+    out[v] = static_cast<std::int32_t>(value);
+  }
+}
+
+LabelMap read_label_map(const std::string& path, NiftiInfo* info) {
   const Parsed p = parse(path);
-  LabelMap out(p.dims, p.info.voxel_to_world);
+  LabelMap out;
+  out.dims = p.dims;
+  out.voxel_to_world = p.info.voxel_to_world;
+  const std::size_t n = static_cast<std::size_t>(p.dims[0]) * p.dims[1] * p.dims[2];
+  out.data.reserve(n);
+  advise_huge_pages(out.data.data(), n * sizeof(std::int32_t));
+  out.data.resize(n);
   // The first offending value is remembered; its message is built once, after the loop.
   double bad_value = 0.0;
   bool non_integral = false, out_of_range = false;
-  for_each_value(p, [&](std::size_t v, double value) {
-    const bool integral = value == std::floor(value);  // false for NaN and infinities too
-    const bool in_range = value >= std::numeric_limits<std::int32_t>::min() && value <= std::numeric_limits<std::int32_t>::max();
-    if (integral && in_range) {
-      out.data[v] = static_cast<std::int32_t>(value);
-    } else if (!non_integral && !out_of_range) {
-      bad_value = value;
-      (integral ? out_of_range : non_integral) = true;
-    }
-  });
+  const bool direct = !is_scaled(p.info);
+  switch (direct ? p.info.datatype : NiftiDatatype::float64) {
+    case NiftiDatatype::uint8: convert_integers<std::uint8_t>(p, out.data); break;
+    case NiftiDatatype::int8: convert_integers<std::int8_t>(p, out.data); break;
+    case NiftiDatatype::int16: convert_integers<std::int16_t>(p, out.data); break;
+    case NiftiDatatype::uint16: convert_integers<std::uint16_t>(p, out.data); break;
+    case NiftiDatatype::int32: convert_integers<std::int32_t>(p, out.data); break;
+    default:  // wider integers, floats, scaled values: each checked
+      for_each_value(p, [&](std::size_t v, double value) {
+        const bool integral = value == std::floor(value);  // false for NaN and infinities too
+        const bool in_range = value >= std::numeric_limits<std::int32_t>::min() && value <= std::numeric_limits<std::int32_t>::max();
+        if (integral && in_range) {
+          out.data[v] = static_cast<std::int32_t>(value);
+        } else if (!non_integral && !out_of_range) {
+          bad_value = value;
+          (integral ? out_of_range : non_integral) = true;
+        }
+      });
+  }
   if (non_integral) throw FileError(path, "not a label map (value " + number(bad_value) + " is not an integer)");
   if (out_of_range) throw FileError(path, "label " + number(bad_value) + " outside the int32 range");
+  if (info) *info = p.info;
   return out;
 }
 

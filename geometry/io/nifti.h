@@ -61,8 +61,9 @@ struct NiftiInfo {
 // Header only (the whole file is inflated when gzipped, the voxels are not converted).
 NiftiInfo read_nifti_info(const std::string& path);
 
-// An integer image. Float images are accepted when every (scaled) value is an integer.
-LabelMap read_label_map(const std::string& path);
+// An integer image. Float images are accepted when every (scaled) value is an integer. With
+// `info`, also its header (one read of the file instead of two).
+LabelMap read_label_map(const std::string& path, NiftiInfo* info = nullptr);
 
 // Any supported datatype, scaled, converted to float.
 ScalarField read_scalar_image(const std::string& path);

@@ -52,10 +52,10 @@ int run_demo(int argc, char** argv) {
     for (const auto& o : outputs) check_output(o, {input}, force);
     check_output(summary_path, {input}, force);
 
-    const geo::LabelMap labels = geo::read_label_map(input);
+    geo::NiftiInfo info;
+    const geo::LabelMap labels = geo::read_label_map(input, &info);
     const auto stats = geo::label_stats(labels);
     if (stats.empty()) throw FileError(input, "the mask is empty");
-    const geo::NiftiInfo info = geo::read_nifti_info(input);
     std::cout << "pelvimesh demo: " << input << "\n  " << info.dim[0] << " x " << info.dim[1] << " x " << info.dim[2]
               << " voxels, " << info.orientation << ", label " << stats[0].label << ": " << stats[0].voxels
               << " voxels, " << stats[0].volume_ml << " mL\n\n";

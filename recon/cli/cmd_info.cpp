@@ -2,6 +2,7 @@
 // ready for finite-element meshing.
 #include <cstdio>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include "geometry/io/mesh_io.h"
@@ -24,7 +25,15 @@ std::string fmt(double v, int precision = 6) {
 }
 
 Json nifti_info(const std::string& path, std::ostream& out) {
-  const geo::NiftiInfo info = geo::read_nifti_info(path);
+  // One read for a label map (header and voxels); a scalar image is read again for its header.
+  geo::NiftiInfo info;
+  std::optional<std::vector<geo::LabelStat>> stats;
+  try {
+    stats = geo::label_stats(geo::read_label_map(path, &info));
+  } catch (const FileError&) {
+    info = geo::read_nifti_info(path);  // throws if the file itself is bad
+    if (info.datatype != geo::NiftiDatatype::float32 && info.datatype != geo::NiftiDatatype::float64) throw;
+  }
   Json j = Json::object();
   j["file"] = path;
   j["type"] = "nifti";
@@ -48,12 +57,10 @@ Json nifti_info(const std::string& path, std::ostream& out) {
   for (int r = 0; r < 3; ++r)
     out << "  [" << fmt(info.voxel_to_world(r, 0)) << ", " << fmt(info.voxel_to_world(r, 1)) << ", "
         << fmt(info.voxel_to_world(r, 2)) << ", " << fmt(info.voxel_to_world(r, 3)) << "]\n";
-  const bool integral = info.datatype != geo::NiftiDatatype::float32 && info.datatype != geo::NiftiDatatype::float64;
   Json labels = Json::array();
-  try {
-    const auto stats = geo::label_stats(geo::read_label_map(path));
-    out << "  labels: " << (stats.empty() ? "none (empty mask)" : "") << "\n";
-    for (const auto& s : stats) {
+  if (stats) {
+    out << "  labels: " << (stats->empty() ? "none (empty mask)" : "") << "\n";
+    for (const auto& s : *stats) {
       out << "    " << s.label << ": " << s.voxels << " voxels, " << fmt(s.volume_ml, 5) << " mL\n";
       Json l = Json::object();
       l["label"] = s.label;
@@ -61,8 +68,7 @@ Json nifti_info(const std::string& path, std::ostream& out) {
       l["volume_ml"] = s.volume_ml;
       labels.push_back(l);
     }
-  } catch (const FileError&) {
-    if (integral) throw;
+  } else {
     out << "  a scalar image (not a label map)\n";
   }
   j["labels"] = labels;

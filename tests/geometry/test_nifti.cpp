@@ -127,7 +127,12 @@ void check_datatype(int code, int version, bool swap) {
   CHECK(info.byte_swapped == swap);
   CHECK(static_cast<int>(info.datatype) == code);
   const ScalarField f = read_scalar_image(path);
-  const LabelMap l = read_label_map(path);
+  NiftiInfo with_labels;
+  const LabelMap l = read_label_map(path, &with_labels);  // the header from the same read
+  CHECK(with_labels.datatype == info.datatype);
+  CHECK(with_labels.byte_swapped == info.byte_swapped);
+  CHECK(with_labels.voxel_to_world == info.voxel_to_world);
+  CHECK(with_labels.dim == info.dim);
   REQUIRE(f.dims == std::array<int, 3>{2, 3, 4});
   REQUIRE(l.dims == f.dims);
   for (int i = 0; i < 24; ++i) {
