@@ -176,27 +176,31 @@ namespace {
 // A scalar term of V as one node: its kernel computes the value and dL/dV (into n.saved);
 // backward scales dL/dV by the incoming gradient.
 template <class T>
-Node<T>& push_term(const char* op, const Tensor<T>& V) {
-  return V.tape().push(op, {V}, 1, 1);
+Tensor<T> record_scaled_gradient(Node<T>& n, Tape<T>& t) {
+  return t.record(n, [](Tape<T>& t, const Node<T>& n) { t.grad(n.in[0]) += n.grad(0, 0) * n.saved; });
 }
 
-template <class T>
-Tensor<T> record_pushed_term(Node<T>& n, Tape<T>& t) {
-  return t.record(n, [](Tape<T>& t, const Node<T>& n) { t.grad(n.in[0]) += n.grad(0, 0) * n.saved; });
+// The tape op of a scalar term: value and dL/dV from kernel(positions, gradient or null).
+template <class T, class Kernel>
+Tensor<T> term_op(const char* op, const Tensor<T>& V, const MeshStructure& s, Kernel&& kernel) {
+  check_vertices(op, V, s);
+  Node<T>& n = V.tape().push(op, {V}, 1, 1);
+  n.value(0, 0) = kernel(V.value(), n.needs_grad ? &n.saved : nullptr);
+  return record_scaled_gradient(n, V.tape());
 }
 
 }  // namespace
 
 template <class T>
 Tensor<T> record_term(const char* op, const Tensor<T>& V, T value, Matrix<T>& gradient) {
-  Node<T>& n = push_term(op, V);
+  Node<T>& n = V.tape().push(op, {V}, 1, 1);
   n.value(0, 0) = value;
   if (n.needs_grad) {
     if (gradient.rows() != V.rows() || gradient.cols() != V.cols())
       ad::throw_shape_error(op, "gradient " + ad::shape_string(gradient.rows(), gradient.cols()) + " for vertices " + V.shape());
     n.saved.swap(gradient);
   }
-  return record_pushed_term(n, V.tape());
+  return record_scaled_gradient(n, V.tape());
 }
 
 // l_e = |V_a - V_b|, m = mean l, L = mean (l - m)^2:
@@ -237,10 +241,7 @@ T edge_term(const Matrix<T>& X, const MeshStructure& s, Matrix<T>* gradient) {
 
 template <class T>
 Tensor<T> edge_loss(const Tensor<T>& V, const MeshStructure& s) {
-  check_vertices("edge_loss", V, s);
-  Node<T>& n = push_term("edge_loss", V);
-  n.value(0, 0) = edge_term(V.value(), s, n.needs_grad ? &n.saved : nullptr);
-  return record_pushed_term(n, V.tape());
+  return term_op("edge_loss", V, s, [&](const Matrix<T>& X, Matrix<T>* g) { return edge_term(X, s, g); });
 }
 
 // d_i = V_i - 1/|N_i| sum_{j in N_i} V_j (d_i = V_i for an isolated vertex), L = mean |d_i|^2:
@@ -272,10 +273,7 @@ T laplacian_term(const Matrix<T>& X, const MeshStructure& s, Matrix<T>* gradient
 
 template <class T>
 Tensor<T> laplacian_loss(const Tensor<T>& V, const MeshStructure& s) {
-  check_vertices("laplacian_loss", V, s);
-  Node<T>& n = push_term("laplacian_loss", V);
-  n.value(0, 0) = laplacian_term(V.value(), s, n.needs_grad ? &n.saved : nullptr);
-  return record_pushed_term(n, V.tape());
+  return term_op("laplacian_loss", V, s, [&](const Matrix<T>& X, Matrix<T>* g) { return laplacian_term(X, s, g); });
 }
 
 // L = 1 - 1/#F sum_f <n_f, t_f>  ->  dL/dn_f = -t_f / #F, then through FaceNormal.
@@ -300,10 +298,7 @@ template <class T>
 Tensor<T> normal_loss(const Tensor<T>& V, const MeshStructure& s, const Matrix<T>& target_normals) {
   if (target_normals.rows() != s.F.rows() || target_normals.cols() != 3)
     ad::throw_shape_error("normal_loss", "expected one target normal per face");
-  check_vertices("normal_loss", V, s);
-  Node<T>& n = push_term("normal_loss", V);
-  n.value(0, 0) = normal_term(V.value(), s, target_normals, n.needs_grad ? &n.saved : nullptr);
-  return record_pushed_term(n, V.tape());
+  return term_op("normal_loss", V, s, [&](const Matrix<T>& X, Matrix<T>* g) { return normal_term(X, s, target_normals, g); });
 }
 
 // L = 1 - 1/#P sum_(f,g) <n_f, n_g> over the face pairs of interior edges (0 when there are
@@ -338,10 +333,7 @@ T normal_consistency_term(const Matrix<T>& X, const MeshStructure& s, Matrix<T>*
 
 template <class T>
 Tensor<T> normal_consistency_loss(const Tensor<T>& V, const MeshStructure& s) {
-  check_vertices("normal_consistency_loss", V, s);
-  Node<T>& n = push_term("normal_consistency_loss", V);
-  n.value(0, 0) = normal_consistency_term(V.value(), s, n.needs_grad ? &n.saved : nullptr);
-  return record_pushed_term(n, V.tape());
+  return term_op("normal_consistency_loss", V, s, [&](const Matrix<T>& X, Matrix<T>* g) { return normal_consistency_term(X, s, g); });
 }
 
 #define PM_INSTANTIATE(T)                                                                                 \
