@@ -193,26 +193,34 @@ bool is_scaled(const NiftiInfo& info) {
          !(info.scl_slope == 1.0 && info.scl_inter == 0.0);
 }
 
+// Calls fn(index, value) for every voxel stored as T, byte-swapped to the machine's order.
+template <class T, class Fn>
+void for_each_stored(const Parsed& p, Fn&& fn) {
+  const std::size_t n = static_cast<std::size_t>(p.dims[0]) * p.dims[1] * p.dims[2];
+  const std::size_t base = static_cast<std::size_t>(p.info.vox_offset);
+  PELVIMESH_ASSERT(base + n * sizeof(T) <= p.bytes.size());  // checked by parse()
+  const std::uint8_t* src = p.bytes.data() + base;
+  const bool swap = p.info.byte_swapped;
+  for (std::size_t v = 0; v < n; ++v, src += sizeof(T)) {
+    std::uint8_t bytes[sizeof(T)];
+    std::memcpy(bytes, src, sizeof(T));
+    if (swap) std::reverse(bytes, bytes + sizeof(T));
+    T value;
+    std::memcpy(&value, bytes, sizeof(T));
+    fn(v, value);
+  }
+}
+
 // Calls fn(index, value as double) for every voxel, swapped and scaled.
 template <class Fn>
 void for_each_value(const Parsed& p, Fn&& fn) {
   const NiftiInfo& info = p.info;
-  const std::size_t n = static_cast<std::size_t>(p.dims[0]) * p.dims[1] * p.dims[2];
   const bool scaled = is_scaled(info);
   auto run = [&](auto tag) {
-    using T = decltype(tag);
-    const std::size_t base = static_cast<std::size_t>(info.vox_offset);
-    PELVIMESH_ASSERT(base + n * sizeof(T) <= p.bytes.size());  // checked by parse()
-    const std::uint8_t* src = p.bytes.data() + base;
-    for (std::size_t v = 0; v < n; ++v, src += sizeof(T)) {
-      std::uint8_t bytes[sizeof(T)];
-      std::memcpy(bytes, src, sizeof(T));
-      if (info.byte_swapped) std::reverse(bytes, bytes + sizeof(T));
-      T value;
-      std::memcpy(&value, bytes, sizeof(T));
+    for_each_stored<decltype(tag)>(p, [&](std::size_t v, auto value) {
       const double raw = static_cast<double>(value);
       fn(v, scaled ? info.scl_slope * raw + info.scl_inter : raw);
-    }
+    });
   };
   switch (info.datatype) {
     case NiftiDatatype::uint8: run(std::uint8_t{}); break;
@@ -378,17 +386,7 @@ NiftiInfo read_nifti_info(const std::string& path) { return parse(path).info; }
 // Unscaled integers of at most 32 bits are labels as they are: converted without checks.
 template <class T>
 void convert_integers(const Parsed& p, std::vector<std::int32_t>& out) {
-  const std::uint8_t* src = p.bytes.data() + static_cast<std::size_t>(p.info.vox_offset);
-  PELVIMESH_ASSERT(static_cast<std::size_t>(p.info.vox_offset) + out.size() * sizeof(T) <= p.bytes.size());  // checked by parse()
-  const bool swap = p.info.byte_swapped;
-  for (std::size_t v = 0; v < out.size(); ++v, src += sizeof(T)) {
-    std::uint8_t bytes[sizeof(T)];
-    std::memcpy(bytes, src, sizeof(T));
-    if (swap) std::reverse(bytes, bytes + sizeof(T));
-    T value;
-    std::memcpy(&value, bytes, sizeof(T));
-    out[v] = static_cast<std::int32_t>(value);
-  }
+  for_each_stored<T>(p, [&](std::size_t v, T value) { out[v] = static_cast<std::int32_t>(value); });
 }
 
 LabelMap read_label_map(const std::string& path, NiftiInfo* info) {
