@@ -43,6 +43,8 @@ TEST_CASE("mesh structure of an octahedron") {
   const auto s = optim::MeshStructure::from_faces(o.F, 6);
   CHECK(s.edge_a.size() == 12);
   CHECK(s.ring_vertex.size() == 24);  // every vertex has 4 neighbours
+  REQUIRE(s.ring_offset.size() == 7);
+  for (int i = 0; i <= 6; ++i) CHECK(s.ring_offset[static_cast<std::size_t>(i)] == 4 * i);
   CHECK(s.face_pair_a.size() == 12);  // closed: every edge is interior
   CHECK_THROWS_AS(optim::MeshStructure::from_faces(o.F, 5), InputError);
 }
