@@ -53,20 +53,25 @@ geo::MatX3d untangle(const geo::Mesh& mesh, FitResult& result) {
 
 }  // namespace
 
+FitTarget make_fit_target(const geo::Mesh& initial, const geo::Mask* /*mask*/, const FitOptions& options, Rng& rng) {
+  if (options.target_points < 16) throw InputError("fit: at least 16 target points are needed");
+  const geo::CanonicalFrame frame = geo::CanonicalFrame::of(initial.V);
+  const geo::MatX3d canonical_surface = frame.to_canonical(initial.V);
+  const geo::SurfaceSamples samples = geo::sample_surface(canonical_surface, initial.F, options.target_points, rng);
+  const geo::MatX3d normals = geo::sample_normals(canonical_surface, initial.F, samples);
+  return FitTarget{frame, optim::Target(samples.points.cast<float>(), normals.cast<float>())};
+}
+
 FitResult fit_template(const geo::Mesh& initial, const FitOptions& options, const geo::Mask* mask,
                        const geo::MatX3d* start, const FitProgress& progress) {
   if (options.iterations < 0) throw InputError("fit: iterations must be >= 0");
-  if (options.target_points < 16) throw InputError("fit: at least 16 target points are needed");
   if (options.coarse_levels < 0) throw InputError("fit: coarse levels must be >= 0");
   const auto t0 = std::chrono::steady_clock::now();
   FitResult result;
-  result.frame = geo::CanonicalFrame::of(initial.V);
-  const geo::MatX3d canonical_surface = result.frame.to_canonical(initial.V);
-
   Rng rng(options.seed);
-  const geo::SurfaceSamples target_samples = geo::sample_surface(canonical_surface, initial.F, options.target_points, rng);
-  const geo::MatX3d target_normals = geo::sample_normals(canonical_surface, initial.F, target_samples);
-  const optim::Target target(target_samples.points.cast<float>(), target_normals.cast<float>());
+  const FitTarget fit_target = make_fit_target(initial, mask, options, rng);
+  const optim::Target& target = fit_target.target;
+  result.frame = fit_target.frame;
 
   const int coarse_levels = start ? 0 : std::min(options.coarse_levels, options.template_level);
   const int first_level = options.template_level - coarse_levels;
@@ -77,7 +82,7 @@ FitResult fit_template(const geo::Mesh& initial, const FitOptions& options, cons
   const geo::MatX3d& first_sphere = hierarchy.levels[static_cast<std::size_t>(first_level)].V;
   ad::Matrix<float> positions =
       (start ? *start
-             : options.start_shape == FitStart::ellipsoid ? ellipsoid_start(first_sphere, target_samples.points)
+             : options.start_shape == FitStart::ellipsoid ? ellipsoid_start(first_sphere, target.points.cast<double>())
                                                           : first_sphere)
           .cast<float>();
 
@@ -120,7 +125,11 @@ FitResult fit_template(const geo::Mesh& initial, const FitOptions& options, cons
       tape.backward(terms.total);
       if (options.log_every > 0 && it % options.log_every == 0) {
         FitLogRow row = snapshot(it, terms);
-        if (mask) row.dsc = geo::dice_against_mask(world_mesh(V.value, F), *mask);
+        if (mask || options.log_observer) {
+          const geo::Mesh world = world_mesh(V.value, F);
+          if (mask) row.dsc = geo::dice_against_mask(world, *mask);
+          if (options.log_observer) options.log_observer(it, world);
+        }
         result.log.push_back(row);
       }
       if (progress) progress(it, value(terms.total));
@@ -174,7 +183,10 @@ FitResult fit_template(const geo::Mesh& initial, const FitOptions& options, cons
   result.canonical = canonical;
   result.mesh = geo::Mesh{result.frame.to_world(canonical.V), sphere.F};
   if (mask) result.final_terms.dsc = geo::dice_against_mask(result.mesh, *mask);
-  if (options.log_every > 0) result.log.push_back(result.final_terms);
+  if (options.log_every > 0) {
+    result.log.push_back(result.final_terms);
+    if (options.log_observer) options.log_observer(options.iterations, result.mesh);
+  }
   result.iterations = options.iterations;
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return result;

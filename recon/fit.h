@@ -54,6 +54,9 @@ struct FitOptions {
   double momentum = 0.9;        // SGD only
   std::uint64_t seed = 0;
   int log_every = 0;            // > 0: record the terms (and DSC vs the mask) every k iterations
+  // Called at every logged iteration (and with the output) with the current surface in world mm,
+  // e.g. to follow the distance to a known true surface (convergence curves); may be empty.
+  std::function<void(int iteration, const geo::Mesh& world)> log_observer;
   // Start and schedule (beyond the paper, which starts from the unit sphere at the fine level).
   // Coarse-to-fine: fit the icosphere `coarse_levels` levels below template_level first, then
   // subdivide (new vertices at the midpoints of their parents) and go on. The fine level gets
@@ -102,6 +105,18 @@ struct FitResult {
   double untangle_displacement = 0;    // largest move of one untangling, canonical units
   double seconds = 0;
 };
+
+// What a template is fitted to, built once per organ: the canonical frame of the initial surface
+// (geo::CanonicalFrame::of its vertices) and the objective's target in that frame. The one
+// function that the cold fit, training stage 2 and hot-start refinement call, so that every phase
+// fits the same data. `initial` is the organ's initial surface in world mm; `mask` the cleaned
+// mask it came from (may be nullptr; for data terms that read the mask); `rng` draws the
+// target samples (fit_template passes its own stream, seeded by options.seed).
+struct FitTarget {
+  geo::CanonicalFrame frame;
+  optim::Target target;
+};
+FitTarget make_fit_target(const geo::Mesh& initial, const geo::Mask* mask, const FitOptions& options, Rng& rng);
 
 // Progress callback: (iteration, total loss); called every iteration when set.
 using FitProgress = std::function<void(int, double)>;
