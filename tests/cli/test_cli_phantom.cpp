@@ -9,6 +9,7 @@
 #include "common/file_io.h"
 #include "geometry/io/nifti.h"
 #include "tests/support/run.h"
+#include "tests/support/shared_data.h"
 
 namespace fs = std::filesystem;
 using pm::test::run_cli;
@@ -76,7 +77,7 @@ TEST_CASE("pelvimesh phantom: writes a cohort, refuses to overwrite without --fo
   fs::remove_all(dir);
 }
 
-TEST_CASE("pelvimesh rasterize --sagittal-mri: the real bladder keeps its 73 mL within partial-volume error") {
+TEST_CASE("pelvimesh rasterize --sagittal-mri: the real bladder keeps its 73 mL within partial-volume error" * pm::test::needs_shared_data()) {
   const fs::path dir = temp_dir("rasterize");
   fs::create_directories(dir);
   const std::string stl = pm::test::shared_data("real/meshes/hra_male_bladder.stl");

@@ -12,6 +12,7 @@
 #include "geometry/icosphere.h"
 #include "geometry/inside.h"
 #include "geometry/io/mesh_io.h"
+#include "tests/support/shared_data.h"
 
 using namespace pm;
 using namespace pm::geo;
@@ -40,7 +41,7 @@ int count_inside(const Mask& m) {
   return n;
 }
 
-Mesh real_mesh(const std::string& name) { return read_mesh(std::string(PELVIMESH_SHARED_DATA_DIR) + "/real/meshes/" + name); }
+Mesh real_mesh(const std::string& name) { return read_mesh(pm::test::shared_data("real/meshes/" + name)); }
 
 // A grid affine covering the mesh's bounding box (padded by `pad` voxels) with `dims` voxels
 // of the given spacing, optionally rotated about the box centre.
@@ -138,7 +139,7 @@ TEST_CASE("rays through vertices, along edges and in face planes stay watertight
   CHECK(wrong == 0);
 }
 
-TEST_CASE("scanline voxelisation equals the winding number on the real meshes, any affine") {
+TEST_CASE("scanline voxelisation equals the winding number on the real meshes, any affine" * pm::test::needs_shared_data()) {
   const Eigen::Matrix3d rot = (Eigen::AngleAxisd(0.6, Eigen::Vector3d(1, 2, 3).normalized())).toRotationMatrix();
   for (const std::string name : {"hra_male_bladder.stl", "hra_female_uterus.stl", "hra_male_rectum.stl"}) {
     CAPTURE(name);
@@ -157,7 +158,7 @@ TEST_CASE("scanline voxelisation equals the winding number on the real meshes, a
   }
 }
 
-TEST_CASE("voxelised real bladder is about 73 mL") {
+TEST_CASE("voxelised real bladder is about 73 mL" * pm::test::needs_shared_data()) {
   const Mesh m = real_mesh("hra_male_bladder.stl");
   std::array<int, 3> dims;
   const Mask mask = voxelize(m, dims, grid_over(m, Eigen::Vector3d(1, 1, 1), Eigen::Matrix3d::Identity(), dims));

@@ -5,13 +5,14 @@
 #include "common/rng.h"
 #include "geometry/io/nifti.h"
 #include "geometry/labels.h"
+#include "tests/support/shared_data.h"
 
 using namespace pm;
 using namespace pm::geo;
 
 namespace {
 
-std::string real_mask(const std::string& name) { return std::string(PELVIMESH_SHARED_DATA_DIR) + "/real/masks/" + name; }
+std::string real_mask(const std::string& name) { return pm::test::shared_data("real/masks/" + name); }
 
 LabelMap random_labels(std::uint64_t seed) {
   Rng rng(seed);
@@ -70,7 +71,7 @@ TEST_CASE("labels: extract_label(s) agree with a naive loop") {
 }
 
 // Volumes quoted in data/real/README.md; counts from nibabel (see test_nifti.cpp).
-TEST_CASE("labels: real masks have the documented organ volumes") {
+TEST_CASE("labels: real masks have the documented organ volumes" * pm::test::needs_shared_data()) {
   const LabelMap amos = read_label_map(real_mask("amos_0013_ct_labels.nii.gz"));
   const auto stats = label_stats(amos);
   REQUIRE(stats.size() == 15);

@@ -14,6 +14,7 @@
 #include "common/file_io.h"
 #include "common/rng.h"
 #include "geometry/io/mesh_io.h"
+#include "tests/support/shared_data.h"
 
 using namespace pm;
 using namespace pm::geo;
@@ -139,8 +140,8 @@ TEST_CASE("mesh round trips through every format and encoding") {
   CHECK_THROWS_AS(write_mesh(temp_path("x.obj"), mesh, {MeshEncoding::binary}), InputError);
 }
 
-TEST_CASE("the real STL meshes read welded and closed") {
-  const std::string dir = std::string(PELVIMESH_SHARED_DATA_DIR) + "/real/meshes/";
+TEST_CASE("the real STL meshes read welded and closed" * pm::test::needs_shared_data()) {
+  const std::string dir = pm::test::shared_data("real/meshes/");
   const std::vector<std::pair<std::string, int>> files = {
       {"hra_male_bladder.stl", 2332}, {"hra_female_uterus.stl", 7502}, {"hra_male_rectum.stl", 572}};
   for (const auto& [name, vertices] : files) {

@@ -12,6 +12,7 @@
 #include "geometry/mesh_checks.h"
 #include "geometry/mesh_measures.h"
 #include "geometry/mesh_repair.h"
+#include "tests/support/shared_data.h"
 
 using namespace pm::geo;
 
@@ -212,7 +213,7 @@ TEST_CASE("keep_largest_component and the full repair pipeline") {
   CHECK(signed_volume(r.mesh) == doctest::Approx(signed_volume(big)));
 }
 
-TEST_CASE("repair_mesh: the real organ STL soups become FE-ready") {
+TEST_CASE("repair_mesh: the real organ STL soups become FE-ready" * pm::test::needs_shared_data()) {
   struct Case {
     const char* file;
     int vertices;
@@ -222,7 +223,7 @@ TEST_CASE("repair_mesh: the real organ STL soups become FE-ready") {
        {Case{"hra_male_bladder.stl", 2332, 73.0}, Case{"hra_female_uterus.stl", 7502, 24.8},
         Case{"hra_male_rectum.stl", 572, 146.0}}) {
     const Mesh soup =
-        read_binary_stl_soup(std::string(PELVIMESH_SHARED_DATA_DIR) + "/real/meshes/" + c.file);
+        read_binary_stl_soup(pm::test::shared_data(std::string("real/meshes/") + c.file));
     CHECK(!check_mesh(soup).fe_ready());
     const RepairResult r = repair_mesh(soup, {1e-6, 1e-10});
     const MeshReport rep = check_mesh(r.mesh);

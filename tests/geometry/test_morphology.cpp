@@ -8,13 +8,14 @@
 #include "geometry/io/nifti.h"
 #include "geometry/labels.h"
 #include "geometry/morphology.h"
+#include "tests/support/shared_data.h"
 
 using namespace pm;
 using namespace pm::geo;
 
 namespace {
 
-std::string real_mask(const std::string& name) { return std::string(PELVIMESH_SHARED_DATA_DIR) + "/real/masks/" + name; }
+std::string real_mask(const std::string& name) { return pm::test::shared_data("real/masks/" + name); }
 
 Mask random_mask(std::array<int, 3> dims, double density, std::uint64_t seed) {
   Rng rng(seed);
@@ -294,7 +295,7 @@ TEST_CASE("morphology: crop keeps world coordinates, padding may leave the image
 
 // Reference values from scipy.ndimage (label on the (k, j, i)-transposed array so that its
 // numbering is i-fastest, binary_fill_holes, binary_closing), computed once.
-TEST_CASE("morphology: the real AMOS label map") {
+TEST_CASE("morphology: the real AMOS label map" * pm::test::needs_shared_data()) {
   const LabelMap amos = read_label_map(real_mask("amos_0013_ct_labels.nii.gz"));
   const Mask bladder = extract_label(amos, 14);
   CHECK(connected_components(bladder, Connectivity::six).count() == 1);

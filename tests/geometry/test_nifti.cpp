@@ -14,6 +14,7 @@
 #include "common/file_io.h"
 #include "common/rng.h"
 #include "geometry/io/nifti.h"
+#include "tests/support/shared_data.h"
 
 using namespace pm;
 using namespace pm::geo;
@@ -27,7 +28,7 @@ std::string temp_path(const std::string& name) {
   return (dir / name).string();
 }
 
-std::string real_mask(const std::string& name) { return std::string(PELVIMESH_SHARED_DATA_DIR) + "/real/masks/" + name; }
+std::string real_mask(const std::string& name) { return pm::test::shared_data("real/masks/" + name); }
 
 template <class T>
 void put(Bytes& b, std::size_t offset, T value, bool swap) {
@@ -472,7 +473,7 @@ TEST_CASE("nifti: random header corruption gives a volume or a FileError, nothin
 }
 
 // Reference values: nibabel 5.0.0 (img.affine, img.shape, numpy.unique counts), computed once.
-TEST_CASE("nifti: the real AMOS label map (CT, LAS, qform only)") {
+TEST_CASE("nifti: the real AMOS label map (CT, LAS, qform only)" * pm::test::needs_shared_data()) {
   const std::string path = real_mask("amos_0013_ct_labels.nii.gz");
   const NiftiInfo info = read_nifti_info(path);
   CHECK(info.version == 1);
@@ -502,7 +503,7 @@ TEST_CASE("nifti: the real AMOS label map (CT, LAS, qform only)") {
   CHECK(mismatches == 0);
 }
 
-TEST_CASE("nifti: the real MSD prostate masks (MRI, RAS, oblique sform)") {
+TEST_CASE("nifti: the real MSD prostate masks (MRI, RAS, oblique sform)" * pm::test::needs_shared_data()) {
   const std::string path = real_mask("msd_prostate_mri_zones.nii.gz");
   const NiftiInfo info = read_nifti_info(path);
   CHECK(info.sform_code == 1);
@@ -524,7 +525,7 @@ TEST_CASE("nifti: the real MSD prostate masks (MRI, RAS, oblique sform)") {
   CHECK(read_nifti_info(real_mask("msd_prostate_mri_whole.nii.gz")).orientation == "RAS");
 }
 
-TEST_CASE("nifti: a written real mask reads back identical") {
+TEST_CASE("nifti: a written real mask reads back identical" * pm::test::needs_shared_data()) {
   const LabelMap zones = read_label_map(real_mask("msd_prostate_mri_zones.nii.gz"));
   const std::string path = temp_path("zones_copy.nii.gz");
   write_label_map(path, zones);

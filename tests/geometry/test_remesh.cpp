@@ -10,6 +10,7 @@
 #include "geometry/io/mesh_io.h"
 #include "geometry/mesh_checks.h"
 #include "geometry/remesh.h"
+#include "tests/support/shared_data.h"
 
 using namespace pm;
 using namespace pm::geo;
@@ -125,8 +126,8 @@ TEST_CASE("remesh: a stretched ellipsoid gets min angle > 20 deg and stays on th
   }
 }
 
-TEST_CASE("remesh: the real HRA rectum mesh (572 vertices) at L = 3 mm, FE-ready, corners pinned on request") {
-  const Mesh rectum = read_mesh(std::string(PELVIMESH_SHARED_DATA_DIR) + "/real/meshes/hra_male_rectum.stl");
+TEST_CASE("remesh: the real HRA rectum mesh (572 vertices) at L = 3 mm, FE-ready, corners pinned on request" * pm::test::needs_shared_data()) {
+  const Mesh rectum = read_mesh(pm::test::shared_data("real/meshes/hra_male_rectum.stl"));
   RemeshOptions o;
   o.target_edge_length = 3.0;
   RemeshReport r;

@@ -17,6 +17,7 @@
 #include "geometry/mesh_repair.h"
 #include "geometry/io/mesh_io.h"
 #include "geometry/self_intersection.h"
+#include "tests/support/shared_data.h"
 
 using namespace pm::geo;
 using Vec3 = Eigen::Vector3d;
@@ -181,11 +182,11 @@ TEST_CASE("self_intersections: none on icospheres; a vertex pushed through the f
   }
 }
 
-TEST_CASE("self_intersections: the real organ meshes are clean") {
+TEST_CASE("self_intersections: the real organ meshes are clean" * pm::test::needs_shared_data()) {
   for (const char* name :
        {"hra_male_bladder.stl", "hra_female_uterus.stl", "hra_male_rectum.stl"}) {
     const Mesh m =
-        read_mesh(std::string(PELVIMESH_SHARED_DATA_DIR) + "/real/meshes/" + name);
+        read_mesh(pm::test::shared_data(std::string("real/meshes/") + name));
     INFO(name);
     CHECK(m.F.rows() > 1000);
     CHECK(self_intersections(m).empty());

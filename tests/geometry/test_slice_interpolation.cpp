@@ -16,6 +16,7 @@
 #include "geometry/distance_transform.h"
 #include "geometry/marching_cubes.h"
 #include "geometry/slice_interpolation.h"
+#include "tests/support/shared_data.h"
 
 using namespace pm::geo;
 
@@ -195,9 +196,8 @@ TEST_CASE("interpolate_slices: options, caps and failure modes") {
   CHECK_THROWS_AS(interpolate_slices(Mask()), pm::InputError);
 }
 
-TEST_CASE("interpolate_slices: real prostate mask (4 mm slices) gives a closed surface of the right volume") {
-  const Mask mask = read_uint8_sform_nifti(std::string(PELVIMESH_SHARED_DATA_DIR) +
-                                           "/real/masks/msd_prostate_mri_whole.nii.gz");
+TEST_CASE("interpolate_slices: real prostate mask (4 mm slices) gives a closed surface of the right volume" * pm::test::needs_shared_data()) {
+  const Mask mask = read_uint8_sform_nifti(pm::test::shared_data("real/masks/msd_prostate_mri_whole.nii.gz"));
   const double voxels = std::count_if(mask.data.begin(), mask.data.end(), [](std::uint8_t v) { return v != 0; }) *
                         mask.voxel_volume();
   CHECK(voxels == doctest::Approx(47298.3).epsilon(0.001));  // nibabel: 47.30 mL

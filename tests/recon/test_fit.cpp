@@ -10,6 +10,7 @@
 #include "geometry/metrics.h"
 #include "tests/support/run.h"
 #include "tests/support/sagittal.h"
+#include "tests/support/shared_data.h"
 
 using namespace pm;
 
@@ -84,7 +85,7 @@ TEST_CASE("cold-start fit: an ellipsoid start sits on an ellipsoidal organ, coar
   CHECK_THROWS_AS(recon::fit_template(initial.mesh, bad), InputError);
 }
 
-TEST_CASE("cold-start fit on real organs: closer to the true surface than marching cubes, untangled, mask-consistent") {
+TEST_CASE("cold-start fit on real organs: closer to the true surface than marching cubes, untangled, mask-consistent" * pm::test::needs_shared_data()) {
   // The atlas meshes as sagittal MRI masks (5 mm x 0.7 mm); the bounds are looser than the
   // bench's table (bench/bench_fidelity.cpp).
   for (const std::string name : {"hra_male_bladder", "hra_female_uterus"}) {

@@ -12,10 +12,11 @@
 #include "recon/organ_summary.h"
 #include "tests/support/run.h"
 #include "tests/support/sagittal.h"
+#include "tests/support/shared_data.h"
 
 using namespace pm;
 
-TEST_CASE("real meshes as sagittal MRI masks: surfaces overlay the truth and re-voxelise to the mask") {
+TEST_CASE("real meshes as sagittal MRI masks: surfaces overlay the truth and re-voxelise to the mask" * pm::test::needs_shared_data()) {
   for (const std::string name : {"hra_male_bladder", "hra_female_uterus", "hra_male_rectum"}) {
     CAPTURE(name);
     const geo::Mesh truth = geo::read_mesh(test::shared_data(std::string("real/meshes/") + name + ".stl"));
@@ -48,7 +49,7 @@ TEST_CASE("real meshes as sagittal MRI masks: surfaces overlay the truth and re-
   }
 }
 
-TEST_CASE("AMOS and MSD masks: closed genus-0 outward surfaces whose volumes match the labels") {
+TEST_CASE("AMOS and MSD masks: closed genus-0 outward surfaces whose volumes match the labels" * pm::test::needs_shared_data()) {
   struct Case {
     std::string file;
     int label;

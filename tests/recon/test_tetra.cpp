@@ -19,6 +19,7 @@
 #include "recon/tetra/tet_io.h"
 #include "recon/tetra/tet_mesh.h"
 #include "recon/tetra/tet_quality.h"
+#include "tests/support/shared_data.h"
 
 using namespace pm;
 using namespace pm::tetra;
@@ -233,8 +234,8 @@ TEST_CASE("msh output 4.1 and 2.2, atomic") {
   std::filesystem::remove_all(dir);
 }
 
-TEST_CASE("real data: HRA male bladder tetrahedralises without inverted elements") {
-  const geo::Mesh bladder = geo::read_mesh(std::string(PELVIMESH_SHARED_DATA_DIR) + "/real/meshes/hra_male_bladder.stl");
+TEST_CASE("real data: HRA male bladder tetrahedralises without inverted elements" * pm::test::needs_shared_data()) {
+  const geo::Mesh bladder = geo::read_mesh(pm::test::shared_data("real/meshes/hra_male_bladder.stl"));
   const auto t0 = std::chrono::steady_clock::now();
   const TetMesh m = tetrahedralize({bladder});
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -293,8 +294,8 @@ TEST_CASE("gmsh session: Gmsh's own failure on a self-intersecting surface becom
   CHECK(tetrahedralize({sphere(1, 2.0, {0, 0, 0})}).T.rows() > 0);
 }
 
-TEST_CASE("real data: what helps the bladder's worst elements (measured, printed)") {
-  const geo::Mesh bladder = geo::read_mesh(std::string(PELVIMESH_SHARED_DATA_DIR) + "/real/meshes/hra_male_bladder.stl");
+TEST_CASE("real data: what helps the bladder's worst elements (measured, printed)" * pm::test::needs_shared_data()) {
+  const geo::Mesh bladder = geo::read_mesh(pm::test::shared_data("real/meshes/hra_male_bladder.stl"));
   struct Setting {
     std::string name;
     TetraOptions options;

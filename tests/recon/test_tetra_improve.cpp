@@ -19,6 +19,7 @@
 #include "recon/tetra/tet_mesh.h"
 #include "recon/tetra/tet_quality.h"
 #include "tests/support/sagittal.h"
+#include "tests/support/shared_data.h"
 
 using namespace pm;
 using namespace pm::tetra;
@@ -148,8 +149,8 @@ TEST_CASE("improve_tets: a Gmsh sphere mesh gets better, same boundary, same vol
   CHECK_THROWS_AS(improve_tets(bad), InputError);
 }
 
-TEST_CASE("prepare_surface: real HRA bladder, better triangles, FE-ready, shape kept (remesh and relax)") {
-  const geo::Mesh bladder = geo::read_mesh(std::string(PELVIMESH_SHARED_DATA_DIR) + "/real/meshes/hra_male_bladder.stl");
+TEST_CASE("prepare_surface: real HRA bladder, better triangles, FE-ready, shape kept (remesh and relax)" * pm::test::needs_shared_data()) {
+  const geo::Mesh bladder = geo::read_mesh(pm::test::shared_data("real/meshes/hra_male_bladder.stl"));
   for (const SurfacePrepMethod method : {SurfacePrepMethod::remesh, SurfacePrepMethod::relax}) {
     SurfacePrepOptions o;
     o.method = method;
@@ -187,8 +188,8 @@ TEST_CASE("prepare_surface: real HRA bladder, better triangles, FE-ready, shape 
   CHECK_THROWS_AS(prepare_surface(bladder, tight), InputError);
 }
 
-TEST_CASE("tetrahedralize: both stages raise the real bladder's worst elements; switching them off") {
-  const geo::Mesh bladder = geo::read_mesh(std::string(PELVIMESH_SHARED_DATA_DIR) + "/real/meshes/hra_male_bladder.stl");
+TEST_CASE("tetrahedralize: both stages raise the real bladder's worst elements; switching them off" * pm::test::needs_shared_data()) {
+  const geo::Mesh bladder = geo::read_mesh(pm::test::shared_data("real/meshes/hra_male_bladder.stl"));
   TetraOptions off;
   off.prepare_surfaces = false;
   off.improve = false;
@@ -212,10 +213,10 @@ TEST_CASE("tetrahedralize: both stages raise the real bladder's worst elements; 
 }
 
 
-TEST_CASE("issue #6 acceptance on the cold-start fit of the real HRA rectum (stretched triangles)") {
+TEST_CASE("issue #6 acceptance on the cold-start fit of the real HRA rectum (stretched triangles)" * pm::test::needs_shared_data()) {
   // The atlas rectum as a sagittal MRI mask, fitted from the sphere with the default options (as
   // `pelvimesh fit`), then `pelvimesh tetra`'s defaults.
-  const geo::Mesh truth = geo::read_mesh(std::string(PELVIMESH_SHARED_DATA_DIR) + "/real/meshes/hra_male_rectum.stl");
+  const geo::Mesh truth = geo::read_mesh(pm::test::shared_data("real/meshes/hra_male_rectum.stl"));
   const geo::Mask mask = test::sagittal_mask(truth);
   recon::InitialSurfaceOptions target_options;
   target_options.method = recon::default_fit_target;

@@ -1,2 +1,10 @@
-#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
+// The main of every test binary: doctest's, after saying which shared-data cases are skipped.
+#define DOCTEST_CONFIG_IMPLEMENT
 #include <doctest/doctest.h>
+
+#include "tests/support/shared_data.h"
+
+int main(int argc, char** argv) {
+  pm::test::report_shared_data(argv[0]);
+  return doctest::Context(argc, argv).run();
+}

@@ -34,8 +34,4 @@ RunResult run_command(const std::string& command) {
 
 RunResult run_cli(const std::string& args) { return run_command(std::string(PELVIMESH_CLI) + " " + args); }
 
-std::string shared_data(const std::string& relative) {
-  return std::string(PELVIMESH_SHARED_DATA_DIR) + "/" + relative;
-}
-
 }  // namespace pm::test

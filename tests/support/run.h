@@ -15,7 +15,4 @@ struct RunResult {
 RunResult run_cli(const std::string& args);
 RunResult run_command(const std::string& command);
 
-// ../shared/data/<relative> next to the source tree.
-std::string shared_data(const std::string& relative);
-
 }  // namespace pm::test
