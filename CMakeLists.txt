@@ -73,8 +73,7 @@ file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/recon/cli/*.cpp
 list(FILTER cli_srcs EXCLUDE REGEX ".*/recon/cli/main\\.cpp$")
 add_library(pelvimesh_cli STATIC ${cli_srcs})
 target_link_libraries(pelvimesh_cli PUBLIC pelvimesh_recon)
-target_compile_definitions(pelvimesh_cli PUBLIC PELVIMESH_VERSION="${PROJECT_VERSION}"
-  PELVIMESH_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/examples/data")
+target_compile_definitions(pelvimesh_cli PUBLIC PELVIMESH_VERSION="${PROJECT_VERSION}")
 add_executable(pelvimesh ${CMAKE_CURRENT_SOURCE_DIR}/recon/cli/main.cpp)
 target_link_libraries(pelvimesh PRIVATE pelvimesh_cli)
 

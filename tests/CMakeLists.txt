@@ -1,4 +1,5 @@
 find_package(doctest REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)  # reading the JSON the CLI writes (tests/support/read_json.h)
 
 # The real third-party data the tests read in place (never copied into the project); the
 # environment variable PELVIMESH_SHARED_DATA overrides it at run time (tests/support/shared_data.h).
@@ -12,7 +13,7 @@ set(PELVIMESH_SHARED_DATA_DIR "${pelvimesh_default_shared_data}" CACHE PATH
 file(GLOB support_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
 add_library(pelvimesh_test_support STATIC ${support_srcs} ${CMAKE_CURRENT_SOURCE_DIR}/support/doctest_main.cpp)
 target_include_directories(pelvimesh_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(pelvimesh_test_support PUBLIC pelvimesh_cli doctest::doctest)
+target_link_libraries(pelvimesh_test_support PUBLIC pelvimesh_cli doctest::doctest nlohmann_json::nlohmann_json)
 target_compile_definitions(pelvimesh_test_support PUBLIC
   PELVIMESH_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   PELVIMESH_SHARED_DATA_DIR="${PELVIMESH_SHARED_DATA_DIR}"

@@ -18,7 +18,7 @@ const std::vector<Command>& commands() {
       {"rasterize", "turn closed meshes into an MRI-like label map (partial volume)", run_rasterize},
       {"fit", "cold-start reconstruction: deform a sphere template onto each organ", run_fit},
       {"tetra", "fill closed organ surfaces with tetrahedra (Gmsh) and report element quality", run_tetra},
-      {"demo", "run the main job on the bundled sample", run_demo},
+      {"demo", "the main job on a generated phantom (or --input MASK): every method, checked, against the truth", run_demo},
   };
   return list;
 }

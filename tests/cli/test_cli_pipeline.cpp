@@ -1,11 +1,19 @@
-// info, surface and fit as a user runs them: outputs, JSON, one-line errors, nothing left behind.
+// info, surface and fit as a user runs them, on a generated phantom subject: outputs, JSON and
+// logs checked, one-line errors, nothing left behind.
 #include <doctest/doctest.h>
 
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 
+#include "geometry/io/nifti.h"
+#include "recon/fit.h"
+#include "tests/support/phantom_files.h"
+#include "tests/support/read_json.h"
 #include "tests/support/run.h"
 
 using pm::test::run_cli;
@@ -25,18 +33,40 @@ struct Dir {
 
 int lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
 
+std::vector<std::vector<std::string>> read_csv(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<std::vector<std::string>> rows;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) cells.push_back(cell);
+    if (!line.empty() && line.back() == ',') cells.emplace_back();
+    rows.push_back(cells);
+  }
+  return rows;
+}
+
 }  // namespace
 
-TEST_CASE("info on a NIfTI mask and on a mesh") {
+TEST_CASE("info on a NIfTI label map and on a mesh") {
   Dir dir;
-  const std::string mask = std::string(PELVIMESH_DATA_DIR) + "/amos_0013_ct_bladder.nii.gz";
-  auto r = run_cli("info " + mask + " --json " + (dir / "info.json"));
+  const auto& phantom = pm::test::phantom_files();
+  const pm::geo::LabelMap labels = pm::geo::read_label_map(phantom.labels);
+  const long long bladder_voxels = std::count(labels.data.begin(), labels.data.end(), 1);
+  auto r = run_cli("info " + phantom.labels + " --json " + (dir / "info.json"));
   CHECK(r.exit_code == 0);
-  CHECK(r.out.find("512 x 512 x 82") != std::string::npos);
-  CHECK(r.out.find("LAS") != std::string::npos);
-  CHECK(r.out.find("31843 voxels") != std::string::npos);
-  CHECK(fs::exists(dir / "info.json"));
-  auto m = run_cli("info " + std::string(PELVIMESH_DATA_DIR) + "/hra_male_bladder.stl");
+  CHECK(r.out.find(std::to_string(labels.dims[0]) + " x " + std::to_string(labels.dims[1]) + " x " +
+                   std::to_string(labels.dims[2])) != std::string::npos);
+  CHECK(r.out.find("PIL") != std::string::npos);  // the phantom's sagittal grid
+  CHECK(r.out.find("1: " + std::to_string(bladder_voxels) + " voxels") != std::string::npos);
+  const auto info = pm::test::read_json(dir / "info.json");
+  REQUIRE(info.size() == 1);
+  CHECK(info[0]["orientation"] == "PIL");
+  CHECK(info[0]["labels"].size() == 3);
+  CHECK(info[0]["labels"][0]["voxels"] == bladder_voxels);
+  auto m = run_cli("info " + phantom.bladder);
   CHECK(m.exit_code == 0);
   CHECK(m.out.find("genus 0") != std::string::npos);
   CHECK(m.out.find("FE-ready") != std::string::npos);
@@ -48,20 +78,28 @@ TEST_CASE("info on a NIfTI mask and on a mesh") {
 
 TEST_CASE("surface writes an FE-ready mesh; bad input exits 1 with one line and writes nothing") {
   Dir dir;
-  const std::string mask = std::string(PELVIMESH_DATA_DIR) + "/msd_prostate_mri_whole.nii.gz";
-  auto ok = run_cli("surface " + mask + " --smooth taubin -o " + (dir / "p.stl") + " --json " + (dir / "p.json"));
+  const std::string mask = pm::test::phantom_files().labels;
+  auto several = run_cli("surface " + mask + " -o " + (dir / "p.stl"));  // three labels: which one?
+  CHECK(several.exit_code == 2);
+  CHECK(several.err.find("choose one with --label") != std::string::npos);
+  CHECK_FALSE(fs::exists(dir / "p.stl"));
+  auto ok = run_cli("surface " + mask + " --label 2 --smooth taubin -o " + (dir / "p.stl") + " --json " + (dir / "p.json"));
   CHECK(ok.exit_code == 0);
   CHECK(ok.out.find("FE-ready") != std::string::npos);
   CHECK(fs::exists(dir / "p.stl"));
+  const auto summary = pm::test::read_json(dir / "p.json");
+  CHECK(summary["fe_ready"] == true);
+  CHECK(summary["smooth"] == "taubin");
+  CHECK(summary["native_dsc"].get<double>() > 0.95);
   // The output exists now: refused without --force, replaced with it.
-  CHECK(run_cli("surface " + mask + " -o " + (dir / "p.stl")).exit_code == 1);
-  CHECK(run_cli("surface " + mask + " -o " + (dir / "p.stl") + " --force").exit_code == 0);
+  CHECK(run_cli("surface " + mask + " --label 2 -o " + (dir / "p.stl")).exit_code == 1);
+  CHECK(run_cli("surface " + mask + " --label 2 -o " + (dir / "p.stl") + " --force").exit_code == 0);
   auto absent = run_cli("surface " + mask + " --label 7 -o " + (dir / "q.stl"));
   CHECK(absent.exit_code == 1);
   CHECK(lines(absent.err) == 1);
   CHECK(absent.err.find("label 7 is absent") != std::string::npos);
   CHECK_FALSE(fs::exists(dir / "q.stl"));
-  auto usage = run_cli("surface " + mask + " --smooth wobble -o " + (dir / "q.stl"));
+  auto usage = run_cli("surface " + mask + " --label 2 --smooth wobble -o " + (dir / "q.stl"));
   CHECK(usage.exit_code == 2);
   // A corrupt file.
   {
@@ -74,20 +112,61 @@ TEST_CASE("surface writes an FE-ready mesh; bad input exits 1 with one line and 
   CHECK(lines(corrupt.err) == 1);
   CHECK_FALSE(fs::exists(dir / "q.stl"));
   // An output may never replace an input, even with --force.
-  auto self = run_cli("surface " + mask + " -o " + mask + " --force");
+  auto self = run_cli("surface " + mask + " --label 2 -o " + mask + " --force");
   CHECK(self.exit_code == 1);
   CHECK(self.err.find("is also an input") != std::string::npos);
 }
 
-TEST_CASE("fit: usage errors and a short run with its convergence log") {
+TEST_CASE("fit: usage errors, and a short run whose JSON summary and convergence log agree") {
   Dir dir;
-  const std::string mask = std::string(PELVIMESH_DATA_DIR) + "/msd_prostate_mri_whole.nii.gz";
-  CHECK(run_cli("fit " + mask + " --label 1").exit_code == 2);  // no output given
-  CHECK(run_cli("fit " + mask + " --label 1 --labels a=1 -o x.stl").exit_code == 2);
-  auto r = run_cli("fit " + mask + " --label 1 --iterations 60 --template-level 3 -o " + (dir / "fit.stl") + " --log " +
+  const std::string mask = pm::test::phantom_files().labels;
+  CHECK(run_cli("fit " + mask + " --label 2").exit_code == 2);  // no output given
+  CHECK(run_cli("fit " + mask + " --label 2 --labels a=2 -o x.stl").exit_code == 2);
+  auto r = run_cli("fit " + mask + " --label 2 --iterations 60 --template-level 3 -o " + (dir / "fit.stl") + " --log " +
                    (dir / "log.csv") + " --log-every 20 --json " + (dir / "fit.json"));
-  CHECK(r.exit_code == 0);
+  REQUIRE(r.exit_code == 0);
   CHECK(fs::exists(dir / "fit.stl"));
-  CHECK(fs::exists(dir / "log.csv"));
-  CHECK(fs::exists(dir / "fit.json"));
+
+  const auto summary = pm::test::read_json(dir / "fit.json");
+  CHECK(summary["input"] == mask);
+  REQUIRE(summary["organs"].size() == 1);
+  const auto& organ = summary["organs"][0];
+  CHECK(organ["organ"] == "label2");
+  CHECK(organ["labels"] == nlohmann::json::array({2}));
+  CHECK(organ["output"] == dir / "fit.stl");
+  CHECK(organ["iterations"] == 60);
+  CHECK(organ["vertices"] == 642);  // level 3
+  CHECK(organ["faces"] == 1280);
+  CHECK(organ["fe_ready"] == true);
+  CHECK(organ["self_intersections"] == 0);
+  CHECK(organ["native_dsc"].get<double>() > 0.8);
+  CHECK(organ["native_dsc"].get<double>() <= 1.0);
+  CHECK(organ["volume_ml"].get<double>() == doctest::Approx(organ["mask_volume_ml"].get<double>()).epsilon(0.15));
+
+  // The log: header, a row every 20 iterations, then the output's row (iteration 60).
+  const auto rows = read_csv(dir / "log.csv");
+  REQUIRE(rows.size() == 5);
+  CHECK(rows[0] == std::vector<std::string>{"organ", "iteration", "total", "chamfer", "edge", "laplacian", "normal", "dsc"});
+  const pm::optim::ObjectiveWeights w = pm::recon::default_fit_objective().weights;
+  REQUIRE(w.normal_consistency == 0.0);  // the log has no column for it
+  for (std::size_t k = 1; k < rows.size(); ++k) {
+    CAPTURE(k);
+    REQUIRE(rows[k].size() == 8);
+    CHECK(rows[k][0] == "label2");
+    CHECK(std::stoi(rows[k][1]) == 20 * static_cast<int>(k - 1));
+    const double total = std::stod(rows[k][2]), chamfer = std::stod(rows[k][3]), edge = std::stod(rows[k][4]),
+                 laplacian = std::stod(rows[k][5]), normal = std::stod(rows[k][6]), dsc = std::stod(rows[k][7]);
+    // The total is the weighted sum of the logged terms (the weights of the default objective).
+    CHECK(total == doctest::Approx(w.chamfer * chamfer + w.edge * edge + w.laplacian * laplacian + w.normal * normal)
+                       .epsilon(1e-5));
+    CHECK(dsc > 0.0);
+    CHECK(dsc <= 1.0);
+  }
+  // The last row is the output's: the JSON's loss, chamfer and DSC; the fit improved on its start.
+  const auto& last = rows.back();
+  CHECK(std::stod(last[2]) == doctest::Approx(organ["final_loss"].get<double>()).epsilon(1e-6));
+  CHECK(std::stod(last[3]) == doctest::Approx(organ["final_chamfer"].get<double>()).epsilon(1e-6));
+  CHECK(std::stod(last[7]) == doctest::Approx(organ["native_dsc"].get<double>()).epsilon(1e-5));
+  CHECK(std::stod(last[2]) < std::stod(rows[1][2]));
+  CHECK(std::stod(last[7]) > std::stod(rows[1][7]));
 }
