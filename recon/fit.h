@@ -26,9 +26,7 @@ enum class Optimizer { adam, sgd_momentum };
 enum class FitStart { sphere, ellipsoid };
 
 // The fit's objective: the paper's terms and weights except the Laplacian weight, raised from
-// 0.1 to 2. Measured on the AMOS bladder and uterus and the MSD prostate masks (1000 Adam steps,
-// lr 0.01, level 4): native DSC 0.9913 -> 0.9925, 0.9854 -> 0.9879, 0.9936 -> 0.9941 and
-// self-intersecting face pairs 41 -> 0, 110 -> 32, 32 -> 0. The paper's objective stays
+// 0.1 to 2 (fewer folds, higher native DSC; measured in docs/fit.md). The paper's objective stays
 // selectable (weights.laplacian = 0.1, `pelvimesh fit --laplacian-weight 0.1`).
 inline optim::ObjectiveOptions default_fit_objective() {
   optim::ObjectiveOptions o;
@@ -37,11 +35,8 @@ inline optim::ObjectiveOptions default_fit_objective() {
 }
 
 // The initial surface the template is fitted to: the shape-based slice interpolation of the mask
-// rather than its plain marching cubes. Measured with bench/bench_fidelity (real atlas meshes as
-// sagittal 5 mm x 0.7 mm masks, 1000 iterations, mean symmetric distance to the true surface):
-// bladder 0.333 -> 0.221 mm, uterus 0.525 -> 0.373 mm, rectum 0.637 -> 0.495 mm, native DSC
-// 0.992/0.973/0.983 -> 0.994/0.975/0.983; the staircase of plain marching cubes is what the
-// chamfer term otherwise reproduces. Plain marching cubes stays selectable.
+// rather than its plain marching cubes, whose staircase the chamfer term otherwise reproduces
+// (closer to the true surfaces; docs/fit.md). Plain marching cubes stays selectable.
 inline constexpr SurfaceMethod default_fit_target = SurfaceMethod::slice_interpolation;
 
 struct FitOptions {
@@ -61,25 +56,19 @@ struct FitOptions {
   // Coarse-to-fine: fit the icosphere `coarse_levels` levels below template_level first, then
   // subdivide (new vertices at the midpoints of their parents) and go on. The fine level gets
   // half the iterations, the coarse levels share the rest equally. Both are ignored with a hot
-  // start. Chosen for robustness: on the HRA uterus as a sagittal mask (tests/recon/test_fit.cpp,
-  // untangling every 50 steps) the sphere start folded the surface 19 times over the run (6172
-  // face pairs untangled; mean distance to the truth 0.562 mm, native DSC 0.960), the ellipsoid
-  // + 2 coarse levels 14 times (928 pairs; 0.483 mm, 0.971); see bench/bench_fidelity.
+  // start. Chosen for robustness: fewer folds and closer to the truth on elongated organs
+  // (docs/fit.md).
   FitStart start_shape = FitStart::ellipsoid;
   int coarse_levels = 2;
   // Self-intersections: at the end (and every `untangle_every` iterations when > 0) intersecting
   // face pairs are looked for and smoothed away locally (geo::untangle). Checking only at the end
-  // is the default: on the HRA uterus and rectum as sagittal masks (tests/recon/test_fit.cpp's
-  // grid) periodic untangling every 50 steps let the fold recur 11-14 times and ended at mean
-  // distance 0.528 / 0.516 mm to the truth, untangling once at the end at 0.483 / 0.521 mm.
+  // is the default: periodic untangling let folds recur (docs/fit.md).
   bool untangle = true;
   int untangle_every = 0;
   // Polish: after an untangling at the end, this many more steps of the fine level from the
   // untangled positions (Adam, fresh moments, learning_rate x polish_lr_scale) pull the smoothed
   // patch back onto the target; the result is untangled again if needed and kept only when free
-  // of self-intersections. Measured on the HRA organs as sagittal masks (mean distance to the
-  // truth / max): rectum 0.530 / 12.5 mm -> 0.462 / 6.1 mm (100 steps; 300: 0.462 / 5.2),
-  // uterus 0.390 -> 0.384 mm, bladder unchanged (no fold); docs/fit.md.
+  // of self-intersections (measured in docs/fit.md).
   int polish_iterations = 100;
   double polish_lr_scale = 0.1;
 };

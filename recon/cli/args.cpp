@@ -41,11 +41,15 @@ void ArgParser::option(const std::string& name, char short_name, const std::stri
                       [out, name](const std::string& v) { *out = parse_number<int>(name, v); }});
 }
 
+std::string number_text(double value) {
+  std::ostringstream text;
+  text << value;
+  return text.str();
+}
+
 void ArgParser::option(const std::string& name, char short_name, const std::string& metavar,
                        const std::string& help, double* out) {
-  std::ostringstream def;
-  def << *out;
-  options_.push_back({name, short_name, metavar, help, def.str(),
+  options_.push_back({name, short_name, metavar, help, number_text(*out),
                       [out, name](const std::string& v) { *out = parse_number<double>(name, v); }});
 }
 

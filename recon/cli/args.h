@@ -70,6 +70,9 @@ private:
   std::vector<Positional> positionals_;
 };
 
+// A number as the help texts and defaults print it (ostream's default format: 0.1, 2, -0.53).
+std::string number_text(double value);
+
 // Standard wrapper for a subcommand body: maps exceptions to one stderr line and an exit code.
 int run_guarded(const std::string& command, const std::function<int()>& body);
 

@@ -1,5 +1,6 @@
-// pelvimesh fit: cold-start reconstruction of one or more organs from a label map by deforming a
-// sphere template with the paper's objective.
+// pelvimesh fit: cold-start reconstruction of one or more organs from a label map by deforming an
+// icosphere template (by default stretched along the organ's principal axes, coarse levels first)
+// with the shared objective (recon/fit.h, docs/fit.md).
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -39,35 +40,45 @@ std::string convergence_csv(const std::vector<std::pair<std::string, recon::FitR
 int run_fit(int argc, char** argv) {
   return run_guarded("fit", [&] {
     std::vector<std::string> inputs;
-    std::string label, labels, output, out_dir, log_path, json_path, optimizer = "adam", start_shape = "ellipsoid",
-                target_surface = "interpolated", tetra_path, tetra_quality;
     recon::FitOptions options;
+    // The defaults of the named options are the library's (recon/fit.h).
+    std::string label, labels, output, out_dir, log_path, json_path, tetra_path, tetra_quality;
+    std::string optimizer = options.optimizer == recon::Optimizer::adam ? "adam" : "sgd";
+    std::string start_shape = options.start_shape == recon::FitStart::ellipsoid ? "ellipsoid" : "sphere";
+    std::string target_surface = recon::default_fit_target == recon::SurfaceMethod::slice_interpolation ? "interpolated" : "mc";
     int threads = 0, log_every = 10;
     bool strict = false, force = false, no_untangle = false;
+    optim::ObjectiveWeights& weights = options.objective.weights;
+    const optim::ObjectiveWeights paper;  // the paper's weights (optim/objective.h)
     ArgParser args("fit",
                    "Cold-start reconstruction: deforms an icosphere template (stretched along the organ's principal\n"
-                   "axes, coarse levels first) onto each organ's initial surface\n"
-                   "(the shape-based slice interpolation of the cleaned mask, or its marching cubes) by minimising chamfer +\n"
-                   "1.0 edge + 0.1 Laplacian + 0.01 normal in the canonical frame, then maps it back to world mm.");
+                   "axes, coarse levels first) onto each organ's initial surface (the shape-based slice\n"
+                   "interpolation of the cleaned mask, or its marching cubes) by minimising\n"
+                   "    chamfer + " + number_text(weights.edge) + " edge + " + number_text(weights.laplacian) +
+                       " Laplacian + " + number_text(weights.normal) + " normal\n"
+                       "in the canonical frame, then maps it back to world mm; folds are untangled and the surface\n"
+                       "polished (docs/fit.md).");
     args.positional("MASK", "label map (.nii / .nii.gz)", &inputs);
     args.option("label", 0, "N[,M...]", "one organ made of these labels", &label);
     args.option("labels", 0, "NAME=N,...", "several organs, e.g. bladder=1,uterus=2,rectum=3", &labels);
     args.option("iterations", 0, "N", "optimisation steps", &options.iterations);
     args.option("template-level", 0, "L", "icosphere level of the template (4: 2562 vertices)", &options.template_level);
-    args.option("optimizer", 0, "NAME", "adam or sgd (momentum 0.9)", &optimizer);
+    args.option("optimizer", 0, "NAME", "adam or sgd (momentum " + number_text(options.momentum) + ")", &optimizer);
     args.option("lr", 0, "RATE", "learning rate", &options.learning_rate);
     args.option("seed", 0, "S", "seed of the point sampling", &options.seed);
-    optim::ObjectiveWeights& w = options.objective.weights;
-    args.option("edge-weight", 0, "W", "weight of the edge-length term (alpha)", &w.edge);
-    args.option("laplacian-weight", 0, "W", "weight of the Laplacian term (beta; the paper uses 0.1)", &w.laplacian);
-    args.option("normal-weight", 0, "W", "weight of the normal term (gamma)", &w.normal);
-    args.option("consistency-weight", 0, "W", "weight of the normal-consistency regulariser", &w.normal_consistency);
+    args.option("edge-weight", 0, "W", "weight of the edge-length term (alpha; the paper: " + number_text(paper.edge) + ")",
+                &weights.edge);
+    args.option("laplacian-weight", 0, "W",
+                "weight of the Laplacian term (beta; the paper: " + number_text(paper.laplacian) + ")", &weights.laplacian);
+    args.option("normal-weight", 0, "W", "weight of the normal term (gamma; the paper: " + number_text(paper.normal) + ")",
+                &weights.normal);
+    args.option("consistency-weight", 0, "W", "weight of the normal-consistency regulariser", &weights.normal_consistency);
     args.option("start", 0, "SHAPE", "sphere, or ellipsoid (the template stretched along the organ's principal axes)",
                 &start_shape);
     args.option("coarse-levels", 0, "N", "fit N coarser icosphere levels first (coarse-to-fine)", &options.coarse_levels);
     args.flag("no-untangle", "keep self-intersections the optimiser left (default: smooth them away locally)",
               &no_untangle);
-    args.option("polish", 0, "N", "after untangling, N more steps from the untangled surface, kept if it stays clean (default 100; 0: off)",
+    args.option("polish", 0, "N", "after untangling, N more steps from the untangled surface, kept if it stays clean (0: off)",
                 &options.polish_iterations);
     args.option("target", 0, "SURFACE",
                 "initial surface fitted: interpolated (shape-based slice interpolation) or mc (marching cubes)",

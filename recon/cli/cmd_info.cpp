@@ -5,6 +5,7 @@
 #include <optional>
 #include <sstream>
 
+#include "common/parallel.h"
 #include "geometry/io/mesh_io.h"
 #include "geometry/io/nifti.h"
 #include "geometry/labels.h"
@@ -118,14 +119,17 @@ int run_info(int argc, char** argv) {
     std::vector<std::string> files;
     std::string json_path;
     bool force = false;
+    int threads = 0;
     ArgParser args("info", "Describes a NIfTI label map (dims, spacing, orientation, affine, labels with voxel counts\n"
                            "and volumes) or a surface mesh (counts, closed/manifold/genus/orientation, area, volume,\n"
                            "self-intersections).");
     args.positional("FILE", "a .nii/.nii.gz image or a .stl/.obj/.ply/.off/.vtk mesh", &files, 1, -1);
     args.option("json", 0, "FILE", "also write the facts as JSON (an array, one entry per input)", &json_path);
+    args.option("threads", 0, "N", "worker threads (0: all cores)", &threads);
     args.flag("force", "replace an existing JSON file", &force);
     if (!args.parse(argc, argv, 2)) return 0;
     if (!json_path.empty()) check_output(json_path, files, force);
+    ThreadLimit limit(threads);
     Json all = Json::array();
     for (const auto& f : files) {
       std::ostringstream text;

@@ -1,5 +1,4 @@
 #include <cstdio>
-#include <iostream>
 
 #include "common/parallel.h"
 #include "recon/cli/args.h"
@@ -26,12 +25,15 @@ int run_phantom(int argc, char** argv) {
                    "Generates a synthetic female pelvic cohort: per subject a sagittal MRI label map (.nii.gz),\n"
                    "the true bladder, uterus and rectum surfaces (STL, world mm) and the parameters (JSON), plus\n"
                    "a manifest (cohort.json, cohort.csv) with a 75/5/20 train/val/test split. See docs/phantom.md.");
-    int subjects = 100;
+    const phantom::PhantomOptions defaults;  // the library's (recon/phantom/phantom.h)
+    int subjects = 100;                      // the paper's cohort size (75/5/20 cases)
     std::uint64_t seed = 0;
-    std::string noise = "none", out, labels = "1,2,3";
-    double obliquity = 0.0;
-    int threads = 0, supersample = 5;
-    bool force = false, json = false;
+    std::string noise = phantom::noise_name(defaults.noise), out, json_path;
+    std::string labels = std::to_string(defaults.labels[0]) + "," + std::to_string(defaults.labels[1]) + "," +
+                         std::to_string(defaults.labels[2]);
+    double obliquity = defaults.mri.max_obliquity_deg;
+    int threads = 0, supersample = defaults.supersample;
+    bool force = false;
     args.option("subjects", 'n', "N", "number of subjects", &subjects);
     args.option("seed", 0, "S", "random seed: the same seed gives the same bytes", &seed);
     args.option("noise", 0, "LEVEL", "segmentation-like imperfections: none, mild or strong", &noise);
@@ -41,12 +43,13 @@ int run_phantom(int argc, char** argv) {
     args.option("threads", 0, "N", "worker threads (0: all cores)", &threads);
     args.option("output", 'o', "DIR", "output directory", &out);
     args.flag("force", "overwrite existing outputs", &force);
-    args.flag("json", "print the manifest as JSON on stdout", &json);
+    args.option("json", 0, "FILE", "also write the manifest (DIR/cohort.json) to FILE", &json_path);
     if (!args.parse(argc, argv, 2)) return 0;
     if (out.empty()) throw UsageError("missing -o DIR (see pelvimesh phantom --help)");
     if (subjects < 1) throw UsageError("--subjects: must be >= 1");
     if (supersample < 1 || supersample > 16) throw UsageError("--supersample: must be in [1, 16]");
     if (!(obliquity >= 0.0 && obliquity <= 15.0)) throw UsageError("--obliquity: must be in [0, 15] degrees");
+    if (!json_path.empty()) check_output(json_path, {}, force);
 
     std::vector<int> ids;
     try {
@@ -73,7 +76,7 @@ int run_phantom(int argc, char** argv) {
       };
     ThreadLimit limit(threads);
     const Json manifest = phantom::write_cohort(out, options);
-    if (json) std::cout << manifest.dump(2) << "\n";
+    if (!json_path.empty()) write_json(json_path, manifest);
     return 0;
   });
 }

@@ -1,4 +1,4 @@
-#include <iostream>
+#include <cstdio>
 
 #include "common/json.h"
 #include "common/parallel.h"
@@ -32,16 +32,21 @@ std::vector<int> parse_labels(const std::string& text, std::size_t count) {
 
 int run_rasterize(int argc, char** argv) {
   return run_guarded("rasterize", [&] {
+    const phantom::SagittalMriOptions mri_defaults;  // the library's (recon/phantom/mri_grid.h)
+    char grid_text[160];
+    std::snprintf(grid_text, sizeof grid_text, "%.2f x %.2f mm,\n%d x %d, %g mm slices left-right", mri_defaults.fov_mm / mri_defaults.matrix_i,
+                  mri_defaults.fov_mm / mri_defaults.matrix_i, mri_defaults.matrix_i, mri_defaults.matrix_j,
+                  mri_defaults.slice_spacing_mm);
     ArgParser args("rasterize",
                    "Rasterises closed meshes (world mm) into a label map with partial volume: a voxel gets a\n"
                    "mesh's label when the mesh fills >= 50% of it. The grid is that of a reference image\n"
-                   "(--like) or a sagittal pelvic MRI around the meshes (--sagittal-mri: 0.70 x 0.70 mm,\n"
-                   "344 x 262, 5 mm slices left-right). Earlier meshes win where two claim a voxel.");
+                   "(--like) or a sagittal pelvic MRI around the meshes (--sagittal-mri: " + std::string(grid_text) +
+                       "). Earlier meshes win where two claim a voxel.");
     std::vector<std::string> meshes;
-    std::string like, out, labels_text;
-    bool sagittal = false, force = false, json = false;
-    double obliquity = 0.0;
-    int supersample = 5, threads = 0;
+    std::string like, out, labels_text, json_path;
+    bool sagittal = false, force = false;
+    double obliquity = mri_defaults.max_obliquity_deg;
+    int supersample = phantom::RasterizeOptions{}.supersample, threads = 0;
     std::uint64_t seed = 0;
     args.positional("MESH", "closed triangle meshes (.stl .obj .ply .off .vtk)", &meshes, 1, -1);
     args.option("like", 0, "REF", "use the grid (dims and affine) of this NIfTI image", &like);
@@ -53,7 +58,7 @@ int run_rasterize(int argc, char** argv) {
     args.option("threads", 0, "N", "worker threads (0: all cores)", &threads);
     args.option("output", 'o', "MASK", "output label map (.nii or .nii.gz)", &out);
     args.flag("force", "overwrite an existing output", &force);
-    args.flag("json", "print per-mesh volumes as JSON on stdout", &json);
+    args.option("json", 0, "FILE", "per-mesh volumes (mesh and mask) as JSON", &json_path);
     if (!args.parse(argc, argv, 2)) return 0;
     if (out.empty()) throw UsageError("missing -o MASK (see pelvimesh rasterize --help)");
     if (sagittal == !like.empty()) throw UsageError("give exactly one of --like REF and --sagittal-mri");
@@ -64,6 +69,7 @@ int run_rasterize(int argc, char** argv) {
     std::vector<std::string> inputs = meshes;
     if (!like.empty()) inputs.push_back(like);
     check_output(out, inputs, force);
+    if (!json_path.empty()) check_output(json_path, inputs, force);
     ThreadLimit limit(threads);
 
     std::vector<geo::Mesh> loaded;
@@ -85,7 +91,7 @@ int run_rasterize(int argc, char** argv) {
     geo::NiftiWriteOptions nifti;
     nifti.overwrite = force ? Overwrite::allow : Overwrite::refuse;
     geo::write_label_map(out, map, nifti);
-    if (json) {
+    if (!json_path.empty()) {
       Json j = Json::object();
       j["output"] = out;
       j["dims"] = Json::array({map.dims[0], map.dims[1], map.dims[2]});
@@ -102,7 +108,7 @@ int run_rasterize(int argc, char** argv) {
         list.push_back(e);
       }
       j["meshes"] = list;
-      std::cout << j.dump(2) << "\n";
+      write_json(json_path, j);
     }
     return 0;
   });

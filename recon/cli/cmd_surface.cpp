@@ -2,6 +2,8 @@
 // smoothing) from a label map to a closed surface in world mm.
 #include <iostream>
 
+#include "common/parallel.h"
+
 #include "geometry/io/mesh_io.h"
 #include "geometry/io/nifti.h"
 #include "geometry/labels.h"
@@ -31,11 +33,17 @@ int run_surface(int argc, char** argv) {
     std::vector<std::string> inputs;
     std::string label, output, json_path, smooth = "none";
     bool interpolate = false, strict = false, force = false;
-    int factor = 0;
+    int factor = 0, threads = 0;
+    const geo::LaplacianSmoothOptions laplacian;  // the smoothers' defaults (geometry/smoothing.h)
+    const geo::TaubinSmoothOptions taubin;
+    const geo::HcSmoothOptions hc;
     ArgParser args("surface",
                    "Extracts a closed surface (world mm) of one organ from a label map: largest component,\n"
                    "cavities filled, marching cubes on the voxels or on the shape-based interpolation of the\n"
-                   "slices, then optional smoothing (Laplacian 0.5 x 10, Taubin 0.5/-0.53 x 10, HC 0.1/0.5 x 10).");
+                   "slices, then optional smoothing (Laplacian " + number_text(laplacian.lambda) + " x " +
+                       std::to_string(laplacian.iterations) + ", Taubin " + number_text(taubin.lambda) + "/" +
+                       number_text(taubin.mu) + " x " + std::to_string(taubin.iterations) + ", HC " +
+                       number_text(hc.alpha) + "/" + number_text(hc.beta) + " x " + std::to_string(hc.iterations) + ").");
     args.positional("MASK", "label map or binary mask (.nii / .nii.gz)", &inputs);
     args.option("label", 0, "N[,M...]", "label(s) of the organ; default: the only label present", &label);
     args.option("smooth", 0, "METHOD", "none, laplacian, taubin or hc", &smooth);
@@ -43,6 +51,7 @@ int run_surface(int argc, char** argv) {
     args.option("factor", 0, "K", "new slices per thick slice with --interpolate (0: about isotropic)", &factor);
     args.option("output", 'o', "OUT", "surface file (.stl, .obj, .ply, .off, .vtk)", &output);
     args.option("json", 0, "FILE", "write a JSON summary", &json_path);
+    args.option("threads", 0, "N", "worker threads (0: all cores)", &threads);
     args.flag("strict", "fail when the mask has several components instead of keeping the largest", &strict);
     args.flag("force", "replace existing output files", &force);
     if (!args.parse(argc, argv, 2)) return 0;
@@ -50,6 +59,7 @@ int run_surface(int argc, char** argv) {
     const geo::Smoother smoother = parse_smoother(smooth);
     check_output(output, inputs, force);
     if (!json_path.empty()) check_output(json_path, inputs, force);
+    ThreadLimit limit(threads);
 
     const std::string& mask_path = inputs[0];
     const geo::LabelMap labels = geo::read_label_map(mask_path);

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "common/parallel.h"
 #include "geometry/io/mesh_io.h"
 #include "recon/cli/args.h"
 #include "recon/cli/outputs.h"
@@ -38,9 +39,15 @@ tetra::SurfacePrepMethod parse_surface_prep(const std::string& s) {
 int run_tetra(int argc, char** argv) {
   return run_guarded("tetra", [&] {
     std::vector<std::string> inputs;
-    std::string output, quality_path, algorithm = "delaunay", msh_version = "4.1", surface_prep = "remesh";
-    double size = 0.0, threshold = 0.3, shape_tolerance = 3.0, remesh_length = 0.0;
-    int passes = 0;
+    const tetra::TetraOptions defaults;  // the library's (recon/tetra/tet_mesh.h, tet_io.h)
+    std::string output, quality_path;
+    std::string algorithm = defaults.algorithm == tetra::TetAlgorithm::delaunay ? "delaunay" : "hxt";
+    std::string msh_version = tetra::TetWriteOptions{}.msh_version == tetra::MshVersion::v41 ? "4.1" : "2.2";
+    std::string surface_prep = defaults.surface_prep.method == tetra::SurfacePrepMethod::remesh ? "remesh" : "relax";
+    double size = defaults.element_size, threshold = defaults.optimize_threshold,
+           shape_tolerance = defaults.surface_prep.max_hausdorff,
+           remesh_length = defaults.surface_prep.remesh.target_edge_length;
+    int passes = defaults.extra_passes, threads = 0;
     bool force = false, verbose = false, no_surface_prep = false, no_improve = false, gmsh_optimize = false;
     ArgParser args("tetra",
                    "Fills one or several closed organ surfaces (world mm) with tetrahedra (Gmsh Delaunay or HXT\n"
@@ -63,6 +70,7 @@ int run_tetra(int argc, char** argv) {
                 "(beyond it the input is meshed as given)", &shape_tolerance);
     args.flag("no-surface-prep", "mesh the surfaces as given (no remeshing / relaxation first)", &no_surface_prep);
     args.flag("no-improve", "keep Gmsh's tets (no flips / smoothing / node insertion afterwards)", &no_improve);
+    args.option("threads", 0, "N", "worker threads of pelvimesh's own steps (0: all cores; Gmsh meshes on one thread)", &threads);
     args.flag("verbose", "show Gmsh's own console output", &verbose);
     args.flag("force", "replace existing output files", &force);
     if (!args.parse(argc, argv, 2)) return 0;
@@ -88,6 +96,7 @@ int run_tetra(int argc, char** argv) {
     write_options.msh_version = parse_msh_version(msh_version);
     check_output(output, inputs, force);
     if (!quality_path.empty()) check_output(quality_path, inputs, force);
+    ThreadLimit limit(threads);
 
     std::vector<geo::Mesh> surfaces;
     for (const auto& path : inputs) {

@@ -1,4 +1,4 @@
-// Parsing of label selections shared by surface, fit and reconstruct:
+// Parsing of label selections shared by surface, fit and demo:
 //   "3"                      one label
 //   "1,2"                    several labels merged into one organ
 //   "bladder=1,uterus=2"     named organs, one output each

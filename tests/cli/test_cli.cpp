@@ -3,7 +3,9 @@
 
 #include <algorithm>
 
+#include "recon/cli/args.h"
 #include "recon/cli/commands.h"
+#include "recon/fit.h"
 #include "tests/support/run.h"
 
 using pm::test::run_cli;
@@ -32,4 +34,25 @@ TEST_CASE("every subcommand has --help, and rejects unknown options with exit co
   auto unknown = run_cli("frobnicate");
   CHECK(unknown.exit_code == 2);
   CHECK(unknown.err.find("unknown command 'frobnicate'") != std::string::npos);
+}
+
+TEST_CASE("fit --help states the default objective, as the defaults are") {
+  const auto h = run_cli("fit --help");
+  REQUIRE(h.exit_code == 0);
+  const pm::optim::ObjectiveWeights w = pm::recon::FitOptions{}.objective.weights;
+  using pm::cli::number_text;
+  CHECK(h.out.find("chamfer + " + number_text(w.edge) + " edge + " + number_text(w.laplacian) + " Laplacian + " +
+                   number_text(w.normal) + " normal") != std::string::npos);
+  const auto at = h.out.find("--laplacian-weight W");
+  REQUIRE(at != std::string::npos);
+  CHECK(h.out.find("(default: " + number_text(w.laplacian) + ")", at) < h.out.find("--", at + 3));
+}
+
+TEST_CASE("every subcommand takes --threads N and writes its summary with --json FILE (tetra: --quality FILE)") {
+  for (const auto& c : pm::cli::commands()) {
+    CAPTURE(c.name);
+    const auto h = run_cli(std::string(c.name) + " --help");
+    CHECK(h.out.find("--threads N") != std::string::npos);
+    CHECK(h.out.find(std::string(c.name) == "tetra" ? "--quality FILE" : "--json FILE") != std::string::npos);
+  }
 }

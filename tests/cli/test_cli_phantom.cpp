@@ -8,8 +8,10 @@
 
 #include "common/file_io.h"
 #include "geometry/io/nifti.h"
+#include "recon/phantom/mri_grid.h"
+#include "tests/support/phantom_files.h"
+#include "tests/support/read_json.h"
 #include "tests/support/run.h"
-#include "tests/support/shared_data.h"
 
 namespace fs = std::filesystem;
 using pm::test::run_cli;
@@ -31,10 +33,13 @@ long long count_label(const pm::geo::LabelMap& L, int label) {
 
 TEST_CASE("pelvimesh phantom: writes a cohort, refuses to overwrite without --force, rejects bad options") {
   const fs::path dir = temp_dir("cohort");
-  const auto r = run_cli("phantom --subjects 2 --seed 5 --noise mild -o " + dir.string() + " --json");
+  const fs::path manifest = dir.parent_path() / "manifest.json";
+  fs::remove(manifest);
+  const auto r = run_cli("phantom --subjects 2 --seed 5 --noise mild -o " + dir.string() + " --json " + manifest.string());
   CHECK(r.exit_code == 0);
   CHECK(r.err.empty());  // not a terminal: no progress
-  CHECK(r.out.find("\"split_sizes\"") != std::string::npos);
+  CHECK(pm::read_file(manifest.string()) == pm::read_file((dir / "cohort.json").string()));
+  CHECK(pm::test::read_json(manifest.string())["split_sizes"]["train"] == 2);
   CHECK(fs::exists(dir / "P001/labels.nii.gz"));
   CHECK(fs::exists(dir / "P001/labels_clean.nii.gz"));
   CHECK(fs::exists(dir / "cohort.csv"));
@@ -77,24 +82,30 @@ TEST_CASE("pelvimesh phantom: writes a cohort, refuses to overwrite without --fo
   fs::remove_all(dir);
 }
 
-TEST_CASE("pelvimesh rasterize --sagittal-mri: the real bladder keeps its 73 mL within partial-volume error" * pm::test::needs_shared_data()) {
+TEST_CASE("pelvimesh rasterize --sagittal-mri: a phantom bladder keeps its volume within partial-volume error") {
   const fs::path dir = temp_dir("rasterize");
   fs::create_directories(dir);
-  const std::string stl = pm::test::shared_data("real/meshes/hra_male_bladder.stl");
-  const fs::path mask = dir / "bladder.nii.gz";
-  const auto r = run_cli("rasterize " + stl + " --sagittal-mri --labels 14 --json -o " + mask.string());
+  const std::string stl = pm::test::phantom_files().bladder;
+  const fs::path mask = dir / "bladder.nii.gz", json = dir / "volumes.json";
+  const auto r = run_cli("rasterize " + stl + " --sagittal-mri --labels 14 --json " + json.string() + " -o " + mask.string());
   REQUIRE(r.exit_code == 0);
-  CHECK(r.out.find("\"orientation\": \"PIL\"") != std::string::npos);
+  const auto volumes = pm::test::read_json(json.string());
+  CHECK(volumes["orientation"] == "PIL");
+  REQUIRE(volumes["meshes"].size() == 1);
+  const double mesh_ml = volumes["meshes"][0]["mesh_volume_ml"].get<double>();
+  CHECK(mesh_ml > 50.0);
   const pm::geo::LabelMap L = pm::geo::read_label_map(mask.string());
-  CHECK(L.dims[0] == 344);
-  CHECK(L.dims[1] == 262);
+  const pm::phantom::SagittalMriOptions mri;
+  CHECK(L.dims[0] == mri.matrix_i);
+  CHECK(L.dims[1] == mri.matrix_j);
   const double ml = count_label(L, 14) * L.voxel_volume() / 1000.0;
-  CHECK(ml == doctest::Approx(73.45).epsilon(0.01));
+  CHECK(volumes["meshes"][0]["mask_volume_ml"].get<double>() == doctest::Approx(ml));
+  CHECK(ml == doctest::Approx(mesh_ml).epsilon(0.01));
   // Oblique grid, same volume within the same error; the output exists now: refused, then forced.
   CHECK(run_cli("rasterize " + stl + " --sagittal-mri --obliquity 5 --seed 1 -o " + mask.string()).exit_code == 1);
   CHECK(run_cli("rasterize " + stl + " --sagittal-mri --obliquity 5 --seed 1 --force -o " + mask.string()).exit_code == 0);
   const pm::geo::LabelMap O = pm::geo::read_label_map(mask.string());
-  CHECK(count_label(O, 1) * O.voxel_volume() / 1000.0 == doctest::Approx(73.45).epsilon(0.01));
+  CHECK(count_label(O, 1) * O.voxel_volume() / 1000.0 == doctest::Approx(mesh_ml).epsilon(0.01));
   CHECK(O.voxel_to_world != L.voxel_to_world);
   // Usage errors: no grid, two grids, bad labels; a missing mesh is a failed run.
   CHECK(run_cli("rasterize " + stl + " -o " + mask.string()).exit_code == 2);
