@@ -1,6 +1,5 @@
 #include "recon/fit.h"
 
-#include <Eigen/Eigenvalues>
 #include <chrono>
 #include <memory>
 
@@ -11,22 +10,11 @@
 #include "geometry/self_intersection.h"
 #include "geometry/untangle.h"
 #include "optim/optimizer.h"
+#include "recon/template_start.h"
 
 namespace pm::recon {
 
 namespace {
-
-// The unit sphere's vertices mapped onto the principal-axes ellipsoid of the target points.
-geo::MatX3d ellipsoid_start(const geo::MatX3d& sphere, const geo::MatX3d& target) {
-  const Eigen::RowVector3d centre = target.colwise().mean();
-  const geo::MatX3d centred = target.rowwise() - centre;
-  const Eigen::Matrix3d covariance = centred.transpose() * centred / static_cast<double>(target.rows());
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(covariance);
-  const Eigen::Vector3d semi_axes = (3.0 * eigen.eigenvalues().cwiseMax(0.0)).cwiseSqrt();
-  const Eigen::Matrix3d R = eigen.eigenvectors();
-  const Eigen::Matrix3d stretch = R * semi_axes.asDiagonal() * R.transpose();
-  return (sphere * stretch.transpose()).rowwise() + centre;
-}
 
 // Iterations of each level, coarse first: the fine level gets half, the others share the rest.
 std::vector<int> level_budget(int iterations, int levels) {

@@ -5,6 +5,8 @@
 #include "geometry/surface_distance.h"
 #include "recon/fit.h"
 #include "recon/organ_input.h"
+#include "recon/template_start.h"
+#include "geometry/sampling.h"
 #include "tests/support/sagittal.h"
 
 using namespace pm;
@@ -85,4 +87,19 @@ TEST_CASE("organ input: bad input names the source") {
   recon::OrganInputOptions none;
   none.points = 0;
   CHECK_THROWS_AS(recon::make_organ_input(mask, "m", none), InputError);
+}
+
+TEST_CASE("ellipsoid start: a symmetric stretch that recovers a sphere's radius and centre") {
+  const geo::Mesh unit = geo::icosphere(4);
+  geo::Mesh sphere = geo::icosphere(5);
+  sphere.V = sphere.V * 2.5;
+  sphere.V.rowwise() += Eigen::RowVector3d(1, -2, 3);
+  Rng rng(3);
+  const geo::SurfaceSamples s = geo::sample_surface(sphere.V, sphere.F, 20000, rng);
+  const geo::MatX3d start = recon::ellipsoid_start(unit.V, s.points);
+  const geo::MatX3d radial = start.rowwise() - Eigen::RowVector3d(1, -2, 3);
+  CHECK((radial.rowwise().norm().array() - 2.5).abs().maxCoeff() < 0.05);
+  // No rotation: each vertex keeps its direction.
+  CHECK((radial.rowwise().normalized() - unit.V).rowwise().norm().maxCoeff() < 0.02);
+  CHECK_THROWS_AS(recon::ellipsoid_start(unit.V, geo::MatX3d(0, 3)), InputError);
 }
