@@ -295,3 +295,23 @@ TEST_CASE("two samples on two tapes in parallel give the gradient of one pass af
     CHECK(std::memcmp(params[k]->grad.data(), sequential[k].data(), sizeof(float) * sequential[k].size()) == 0);
   }
 }
+
+TEST_CASE("model files carry info lines beside the architecture; malformed info is refused") {
+  nn::ModelConfig c;
+  c.point_width = c.template_width = 8;
+  c.unet_widths = {8, 12, 16};
+  nn::Model<float> model(c, nn::icosphere_template(3, 3), 1);
+  const std::string path = temp_path("info.pmw");
+  const nn::ModelInfo info = {{"organs", "bladder,uterus"}, {"provenance", "pelvimesh train x --seed 3"}};
+  nn::save_model(path, model, info);
+  CHECK(nn::read_model_info(path) == info);
+  CHECK(nn::to_string(nn::read_model_config(path)) == nn::to_string(c));  // the info is not architecture
+  nn::Model<float> other(c, nn::icosphere_template(3, 3), 5);
+  nn::load_model_weights(path, other);
+  CHECK(other.parameters()[0]->value == model.parameters()[0]->value);
+  CHECK_THROWS_AS(nn::save_model(path, model, {{"Bad Key", "x"}}), InputError);
+  CHECK_THROWS_AS(nn::save_model(path, model, {{"name", "two\nlines"}}), InputError);
+  CHECK_THROWS_AS(nn::save_model(path, model, info, Overwrite::refuse), FileError);
+  CHECK(nn::read_model_info(path) == info);  // the refused writes left the file alone
+  std::filesystem::remove(path);
+}
