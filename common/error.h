@@ -1,7 +1,9 @@
 // Typed errors shared by every library (STYLE.md habit 8).
 //
 //   InputError  bad input from a user: a file or an argument. The message names it and says
-//               what was expected; the CLI prints it on one line and exits non-zero.
+//               what was expected; the CLI prints it on one line and exits 1.
+//   UsageError  an InputError that lies in the command line itself, whatever the files hold (an
+//               option out of range, two outputs on one path): the CLI exits 2.
 //   Internal invariants use PELVIMESH_ASSERT, which stays on in every build.
 //   Numerical outcomes (did not converge, poor quality) are data in a report, not errors.
 #pragma once
@@ -16,15 +18,21 @@ public:
   using std::runtime_error::runtime_error;
 };
 
-// `what`: "<file>: <problem>"; the file is kept separately for callers that want it.
+class UsageError : public InputError {
+public:
+  using InputError::InputError;
+};
+
+// `what`: "<file>: <problem>"; the file and the problem are kept separately for callers that want them.
 class FileError : public InputError {
 public:
   FileError(const std::string& file, const std::string& problem)
-      : InputError(file + ": " + problem), file_(file) {}
+      : InputError(file + ": " + problem), file_(file), problem_(problem) {}
   const std::string& file() const { return file_; }
+  const std::string& problem() const { return problem_; }
 
 private:
-  std::string file_;
+  std::string file_, problem_;
 };
 
 class InternalError : public std::logic_error {

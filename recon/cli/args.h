@@ -16,10 +16,7 @@ namespace pm::cli {
 
 enum ExitCode : int { ok = 0, failure = 1, usage = 2, internal = 3 };
 
-class UsageError : public InputError {
-public:
-  using InputError::InputError;
-};
+using pm::UsageError;  // common/error.h: exit code 2
 
 class ArgParser {
 public:
