@@ -2,7 +2,11 @@
 
 #include <cmath>
 #include <cstring>
+#include <map>
 #include <memory>
+#include <set>
+
+#include <Eigen/Geometry>
 
 #include "common/error.h"
 #include "common/parallel.h"
@@ -106,4 +110,110 @@ TEST_CASE("objective: the terms drop from the cold start to the fitted shape; ba
   ad::Parameter<float> V("v", c.sphere.V.cast<float>());
   CHECK_THROWS_AS(optim::evaluate_objective(tape.leaf(V), c.structure, *c.target, none, rng), InputError);
   CHECK_THROWS_AS(optim::Target(ad::Matrix<float>(0, 3), ad::Matrix<float>(0, 3)), InputError);
+}
+
+namespace {
+
+// The objective recomputed naively in double, straight from its definition (../shared/METHOD.md
+// §4): brute-force nearest neighbours, edges and one-rings from F with std::set.
+struct NaiveTerms {
+  double chamfer = 0, edge = 0, laplacian = 0, normal = 0, consistency = 0;
+};
+
+int nearest(const geo::MatX3d& Q, const Eigen::RowVector3d& x) {
+  int best = 0;
+  for (Eigen::Index q = 1; q < Q.rows(); ++q)
+    if ((Q.row(q) - x).squaredNorm() < (Q.row(best) - x).squaredNorm()) best = static_cast<int>(q);
+  return best;
+}
+
+Eigen::RowVector3d unit_normal(const geo::MatX3d& V, const geo::MatX3i& F, Eigen::Index f) {
+  const Eigen::RowVector3d a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
+  return (b - a).cross(c - a).normalized();
+}
+
+NaiveTerms naive_terms(const geo::MatX3d& V, const geo::MatX3i& F, const geo::MatX3d& Q, const geo::MatX3d& N) {
+  NaiveTerms t;
+  // Chamfer with the vertices as the mesh's points (ObjectiveOptions::mesh_samples = 0).
+  for (Eigen::Index p = 0; p < V.rows(); ++p) t.chamfer += (Q.row(nearest(Q, V.row(p))) - V.row(p)).squaredNorm() / V.rows();
+  for (Eigen::Index q = 0; q < Q.rows(); ++q) t.chamfer += (V.row(nearest(V, Q.row(q))) - Q.row(q)).squaredNorm() / Q.rows();
+  std::map<std::pair<int, int>, std::vector<Eigen::Index>> edge_faces;
+  std::vector<std::set<int>> ring(static_cast<std::size_t>(V.rows()));
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = F(f, k), b = F(f, (k + 1) % 3);
+      edge_faces[{std::min(a, b), std::max(a, b)}].push_back(f);
+      ring[static_cast<std::size_t>(a)].insert(b);
+      ring[static_cast<std::size_t>(b)].insert(a);
+    }
+  double mean_length = 0;
+  for (const auto& [e, faces] : edge_faces) mean_length += (V.row(e.first) - V.row(e.second)).norm() / edge_faces.size();
+  for (const auto& [e, faces] : edge_faces) {
+    t.edge += std::pow((V.row(e.first) - V.row(e.second)).norm() - mean_length, 2) / edge_faces.size();
+    REQUIRE(faces.size() == 2);  // closed mesh: every edge interior
+    t.consistency += (1 - unit_normal(V, F, faces[0]).dot(unit_normal(V, F, faces[1]))) / edge_faces.size();
+  }
+  for (Eigen::Index i = 0; i < V.rows(); ++i) {
+    Eigen::RowVector3d mean = Eigen::RowVector3d::Zero();
+    for (int j : ring[static_cast<std::size_t>(i)]) mean += V.row(j) / ring[static_cast<std::size_t>(i)].size();
+    t.laplacian += (V.row(i) - mean).squaredNorm() / V.rows();
+  }
+  // Normal: each face's normal against that of the target point nearest to its centroid.
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    const Eigen::RowVector3d centroid = (V.row(F(f, 0)) + V.row(F(f, 1)) + V.row(F(f, 2))) / 3.0;
+    t.normal += (1 - unit_normal(V, F, f).dot(N.row(nearest(Q, centroid)))) / F.rows();
+  }
+  return t;
+}
+
+}  // namespace
+
+TEST_CASE("objective: each term and the total equal a naive recomputation (weights x terms; each face centroid's target normal)") {
+  const geo::Mesh sphere = geo::icosphere(3);
+  const optim::MeshStructure structure = optim::MeshStructure::from_faces(sphere.F, static_cast<int>(sphere.V.rows()));
+  Rng rng(21);
+  // A lumpy ellipsoid (every term non-zero), against target points on a larger ellipsoid whose
+  // normals are random unit vectors: a face that picked any other target point than the one
+  // nearest to its centroid would change the normal term visibly.
+  geo::MatX3d V = sphere.V;
+  V.col(0) *= 0.7;
+  for (Eigen::Index i = 0; i < V.rows(); ++i) V.row(i) *= 1.0 + 0.05 * rng.uniform(-1, 1);
+  geo::Mesh ellipsoid = geo::icosphere(4);
+  ellipsoid.V.col(0) *= 0.6;
+  ellipsoid.V.col(2) *= 0.9;
+  const geo::MatX3d Q = geo::sample_surface(ellipsoid.V, ellipsoid.F, 1500, rng).points;
+  geo::MatX3d N(Q.rows(), 3);
+  for (Eigen::Index q = 0; q < Q.rows(); ++q)
+    N.row(q) = Eigen::RowVector3d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)).normalized();
+  const optim::Target target(Q.cast<float>(), N.cast<float>());
+  // What the float computation sees: the positions rounded to float.
+  const geo::MatX3d Vf = V.cast<float>().cast<double>(), Qf = Q.cast<float>().cast<double>(),
+                    Nf = N.cast<float>().cast<double>();
+  const NaiveTerms naive = naive_terms(Vf, sphere.F, Qf, Nf);
+
+  optim::ObjectiveOptions options;
+  options.mesh_samples = 0;  // the vertices are the mesh's points: no sampling to reproduce
+  options.weights = {1.3, 0.7, 2.0, 0.05, 0.3};
+  ad::Parameter<float> P("v", V.cast<float>());
+  ad::Tape<float> tape;
+  Rng unused(1);
+  const optim::ObjectiveTerms t = optim::evaluate_objective(tape.leaf(P), structure, target, options, unused);
+  CHECK(t.chamfer.item() == doctest::Approx(naive.chamfer).epsilon(1e-5));
+  CHECK(t.edge.item() == doctest::Approx(naive.edge).epsilon(1e-4));
+  CHECK(t.laplacian.item() == doctest::Approx(naive.laplacian).epsilon(1e-5));
+  CHECK(t.normal.item() == doctest::Approx(naive.normal).epsilon(1e-5));
+  CHECK(t.normal_consistency.item() == doctest::Approx(naive.consistency).epsilon(1e-4));
+  const optim::ObjectiveWeights& w = options.weights;
+  const double weighted = w.chamfer * t.chamfer.item() + w.edge * t.edge.item() + w.laplacian * t.laplacian.item() +
+                          w.normal * t.normal.item() + w.normal_consistency * t.normal_consistency.item();
+  CHECK(t.total.item() == doctest::Approx(weighted).epsilon(1e-6));
+  CHECK(t.total.item() == doctest::Approx(w.chamfer * naive.chamfer + w.edge * naive.edge + w.laplacian * naive.laplacian +
+                                          w.normal * naive.normal + w.normal_consistency * naive.consistency)
+                              .epsilon(1e-5));
+  // A term with weight 0 is left out of the total (and not computed).
+  options.weights.normal_consistency = 0;
+  ad::Tape<float> tape2;
+  const optim::ObjectiveTerms without = optim::evaluate_objective(tape2.leaf(P), structure, target, options, unused);
+  CHECK_FALSE(without.normal_consistency.valid());
+  CHECK(without.total.item() == doctest::Approx(t.total.item() - 0.3 * t.normal_consistency.item()).epsilon(1e-6));
 }

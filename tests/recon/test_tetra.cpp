@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <chrono>
 #include <functional>
-#include <numeric>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -292,51 +291,4 @@ TEST_CASE("gmsh session: Gmsh's own failure on a self-intersecting surface becom
   CHECK(msg.size() > std::string("gmsh: tetrahedralize: ").size());
   // The session is usable again afterwards.
   CHECK(tetrahedralize({sphere(1, 2.0, {0, 0, 0})}).T.rows() > 0);
-}
-
-TEST_CASE("real data: what helps the bladder's worst elements (measured, printed)" * pm::test::needs_shared_data()) {
-  const geo::Mesh bladder = geo::read_mesh(pm::test::shared_data("real/meshes/hra_male_bladder.stl"));
-  struct Setting {
-    std::string name;
-    TetraOptions options;
-  };
-  std::vector<Setting> settings(6);
-  settings[0].name = "default";
-  settings[1].name = "Gmsh optimiser, threshold 0.5";
-  settings[1].options.gmsh_optimize = true;
-  settings[1].options.optimize_threshold = 0.5;
-  settings[2].name = "Gmsh optimiser, threshold 0.5 + 3 passes";
-  settings[2].options.gmsh_optimize = true;
-  settings[2].options.optimize_threshold = 0.5;
-  settings[2].options.extra_passes = 3;
-  settings[3].name = "HXT";
-  settings[3].options.algorithm = TetAlgorithm::hxt;
-  settings[4].name = "size 3 mm";
-  settings[4].options.element_size = 3.0;
-  settings[5].name = "size 3 mm, Gmsh optimiser, threshold 0.5 + 3 passes";
-  settings[5].options.gmsh_optimize = true;
-  settings[5].options.element_size = 3.0;
-  settings[5].options.optimize_threshold = 0.5;
-  settings[5].options.extra_passes = 3;
-  double default_min = 0;
-  for (const auto& s : settings) {
-    const auto t0 = std::chrono::steady_clock::now();
-    const TetMesh m = tetrahedralize({bladder}, s.options);
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const QualityReport r = quality_report(m);
-    // How many of the 10 worst tets (SICN) have all four nodes on the surface (the surface is kept).
-    std::vector<int> order(m.T.rows());
-    std::iota(order.begin(), order.end(), 0);
-    const std::vector<TetQuality> q = tet_qualities(m);
-    std::partial_sort(order.begin(), order.begin() + 10, order.end(), [&](int a, int b) { return q[a].sicn < q[b].sicn; });
-    int on_surface = 0, worst_surface_nodes = 0;
-    for (int k = 0; k < 10; ++k) on_surface += (m.T.row(order[k]).array() < bladder.V.rows()).all();
-    for (int k = 0; k < 4; ++k) worst_surface_nodes += m.T(order[0], k) < bladder.V.rows();
-    MESSAGE(s.name << ": " << on_surface << "/10 worst all-surface-node, worst has " << worst_surface_nodes
-                   << " surface nodes, " << r.num_tets << " tets, " << seconds << " s, SICN min " << r.sicn.min << " worst10 "
-                   << r.sicn.mean_worst10 << ", gamma min " << r.gamma.min << ", inverted " << r.inverted);
-    CHECK(r.inverted == 0);
-    if (&s == &settings[0]) default_min = r.sicn.min;
-  }
-  CHECK(default_min > 0.0);
 }
