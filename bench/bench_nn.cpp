@@ -2,14 +2,16 @@
 //   edge_conv_*     one EdgeConv layer, N = 2048 points, k = 16, 32 -> 32 channels, forward +
 //                   backward: textbook edge matmul vs the linear identity (gather + add) vs the
 //                   identity with the maximum moved before the activation (the layer's path)
-//   model_step/B    the default model (nn::ModelConfig{}), icosphere 4/3/2, 2048 points per
-//                   cloud, forward + backward of a mean-squared loss, batch of B clouds; the
-//                   batch structure (k-NN, cells) is prepared once, outside the timing, as a
-//                   training loop caches it
+//   train_step/B    one training step of the default model (nn::ModelConfig{}), icosphere
+//                   4/3/2, 2048 points per cloud, batch of B clouds: forward, the stage-1 loss
+//                   (optim::displacement_loss against a fixed pseudo-label), backward, and the
+//                   Adam step over every parameter; the batch structure (k-NN, cells) is
+//                   prepared once, outside the timing, as a training loop caches it. Stage 2
+//                   adds the objective on each predicted mesh (bench_objective)
 //   prepare_batch   that structure step for one 2048-point cloud
 // Counters: ms_per_sample (printed with an "s" suffix by Google Benchmark: read it as ms),
 // params, peak_rss_mb (getrusage ru_maxrss of the process so far: run one benchmark per process,
-// e.g. --benchmark_filter='model_step/2/8/0/100/2$', for the peak of one configuration).
+// e.g. --benchmark_filter='train_step/2/8/0/100/2/', for the peak of one configuration).
 // CPU time is the process's (both threads).
 #include <benchmark/benchmark.h>
 #include <sys/resource.h>
@@ -19,6 +21,8 @@
 #include "nn/layers/edge_conv.h"
 #include "nn/graph/graph_ops.h"
 #include "nn/model/model.h"
+#include "optim/losses/displacement_loss.h"
+#include "optim/optimizer.h"
 
 namespace ad = pm::ad;
 namespace nn = pm::nn;
@@ -112,7 +116,7 @@ const nn::TemplateHierarchy& default_template() {
 // gradients accumulated in the parameters; the samples do not interact, so the gradient is the
 // same; 2: as 1, but two samples at a time on two tapes in parallel, leaf gradients kept on the
 // tapes and added into the parameters in tape order).
-void model_step(benchmark::State& state) {
+void train_step(benchmark::State& state) {
   pm::ThreadLimit limit(static_cast<int>(state.range(0)));
   const int B = static_cast<int>(state.range(1));
   nn::ModelConfig config;
@@ -134,19 +138,21 @@ void model_step(benchmark::State& state) {
   std::vector<nn::BatchStructure> structures;
   for (const auto& b : batches) structures.push_back(nn::prepare_batch(b, config.k, config.cells_per_axis));
   const int rows_per_pass = (per_sample ? 1 : B) * model.template_vertices();
-  const M target = M::Constant(rows_per_pass, 3, 0.1f);
+  M target(rows_per_pass, 3);  // a pseudo-label: displacements of the size of a fit's
+  for (Eigen::Index i = 0; i < target.size(); ++i) target.data()[i] = static_cast<float>(rng.uniform(-0.3, 0.3));
+  pm::optim::Adam<float> adam(model.parameters(), {.lr = 1e-3});
   ad::Tape<float> tape, second_tape;
   const float weight = 1.0f / static_cast<float>(batches.size());
   auto pass = [&](ad::Tape<float>& t, std::size_t b, ad::LeafGradients leaves) {
     t.clear();
     const auto out = model.forward(t, batches[b], structures[b]);
-    t.backward(ad::mean(ad::square(out - t.constant(target))) * weight, leaves);
+    t.backward(pm::optim::displacement_loss(out, t.constant(target)) * weight, leaves);
   };
   auto add_leaf_gradients = [](ad::Tape<float>& t) {
     for (std::size_t i = 0; i < t.size(); ++i)
       if (const auto& n = t.node(static_cast<int>(i)); n.leaf && n.needs_grad) n.leaf->grad += n.grad;
   };
-  auto step = [&] {
+  auto gradients = [&] {
     for (auto* p : model.parameters()) p->zero_grad();
     if (!two_tapes) {
       for (std::size_t b = 0; b < batches.size(); ++b) pass(tape, b, ad::LeafGradients::accumulate_into_parameters);
@@ -161,6 +167,10 @@ void model_step(benchmark::State& state) {
       add_leaf_gradients(tape);
       if (b + 1 < batches.size()) add_leaf_gradients(second_tape);
     }
+  };
+  auto step = [&] {
+    gradients();
+    adam.step();
   };
   step();  // warm-up: the first pass allocates the tape's buffers, later passes reuse them
   for (auto _ : state) {
@@ -187,7 +197,7 @@ void prepare_batch(benchmark::State& state) {
 BENCHMARK(edge_conv_reference)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime()->MinTime(2.0);
 BENCHMARK(edge_conv_gather_add)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime()->MinTime(2.0);
 BENCHMARK(edge_conv_fused_max)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime()->MinTime(2.0);
-BENCHMARK(model_step)
+BENCHMARK(train_step)
     ->Args({2, 1, 0, 100, 0})->Args({2, 8, 0, 100, 0})->Args({2, 8, 0, 100, 1})->Args({2, 8, 0, 100, 2})->Args({2, 8, 1, 100, 2})
     ->Args({2, 8, 0, 25, 2})->Args({2, 8, 0, 50, 2})->Args({2, 8, 0, 75, 2})->Args({1, 1, 0, 100, 0})
     ->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime()->MinTime(3.0);

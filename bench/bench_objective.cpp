@@ -1,5 +1,8 @@
 // One iteration of the paper's objective on the level-4 template (2562 vertices) against 5000
-// target points with 5000 resampled mesh points (issue: the shared objective), and its parts.
+// target points with 5000 resampled mesh points (issue: the shared objective), and its parts:
+// forward, backward and the Adam step at a fixed state (cold start, near convergence), the mean
+// step of a fit from the sphere (what the peer times), the sampling, the nearest-neighbour work
+// and the tape ops of the loss terms.
 // Compare with ../shared/peers/peer_torch_deform.py in the same run (bench/run_objective.sh).
 #include <benchmark/benchmark.h>
 
@@ -31,8 +34,12 @@ struct Setup {
   }
 };
 
-// Argument 0: threads; argument 1: 0 = cold start (unit sphere against the ellipsoid), 1 = near
-// convergence (the template already on the ellipsoid, as in most of a fit's iterations).
+// Argument 0: threads; argument 1: 0 = cold start (the unit sphere against the ellipsoid: the
+// first iteration of a fit), 1 = near convergence (the template already on the ellipsoid, as in
+// most of a fit's iterations). Every timed iteration starts from those positions (they are put
+// back after the Adam step, a 30 KB copy), so the state named is the state measured: the
+// positions decide the nearest-neighbour work, and stepping on would turn the cold start into a
+// converging fit.
 void objective_iteration(benchmark::State& state) {
   ThreadLimit limit(static_cast<int>(state.range(0)));
   Setup s;
@@ -41,7 +48,8 @@ void objective_iteration(benchmark::State& state) {
     start.col(0) *= 0.6;
     start.col(2) *= 0.8;
   }
-  ad::Parameter<float> V("v", start.cast<float>());
+  const ad::Matrix<float> start_f = start.cast<float>();
+  ad::Parameter<float> V("v", start_f);
   optim::Adam<float> adam({&V}, {.lr = 0.01});
   ad::Tape<float> tape;
   Rng rng(2);
@@ -52,7 +60,34 @@ void objective_iteration(benchmark::State& state) {
     V.zero_grad();
     tape.backward(terms.total);
     adam.step();
+    V.value = start_f;
   }
+}
+
+// A fit from the unit sphere, as the PyTorch peer times its loop: each benchmark iteration runs
+// kFitSteps Adam steps from the sphere (positions, moments and sample stream start afresh);
+// the counter ms_per_step is the mean over those steps (printed with an "s" suffix: read ms).
+constexpr int kFitSteps = 200;
+void fit_from_sphere(benchmark::State& state) {
+  ThreadLimit limit(static_cast<int>(state.range(0)));
+  Setup s;
+  const ad::Matrix<float> start = s.sphere.V.cast<float>();
+  ad::Tape<float> tape;
+  optim::ObjectiveWorkspace workspace;
+  for (auto _ : state) {
+    ad::Parameter<float> V("v", start);
+    optim::Adam<float> adam({&V}, {.lr = 0.01});
+    Rng rng(2);
+    for (int k = 0; k < kFitSteps; ++k) {
+      tape.clear();
+      const auto terms = optim::evaluate_objective(tape.leaf(V), s.structure, *s.target, {}, rng, workspace);
+      V.zero_grad();
+      tape.backward(terms.total);
+      adam.step();
+    }
+  }
+  state.counters["ms_per_step"] = benchmark::Counter(static_cast<double>(state.iterations()) * kFitSteps / 1e3,
+                                                     benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
 // As the objective samples: the area table from float positions, then faces and weights only.
@@ -70,6 +105,10 @@ void sampling_5000(benchmark::State& state) {
   }
 }
 
+// The nearest-neighbour work of one objective evaluation, as optim/objective.cpp does it: the
+// target points nearest to the 5000 mesh samples and to the 5120 face centroids (one batch, for
+// the chamfer and normal terms), then a grid over the samples (rebuilt every step) and the
+// samples nearest to the 5000 target points. Arguments as objective_iteration.
 void nearest_neighbours(benchmark::State& state) {
   ThreadLimit limit(static_cast<int>(state.range(0)));
   Setup s;
@@ -80,14 +119,20 @@ void nearest_neighbours(benchmark::State& state) {
     V.col(2) *= 0.8;
   }
   const geo::PointGrid<float>::Points P = geo::sample_surface(V, s.sphere.F, 5000, rng).points.cast<float>();
-  const geo::PointGrid<float>::Points Q = s.target->points;
+  const geo::MatX3i& F = s.sphere.F;
+  geo::PointGrid<float>::Points queries(P.rows() + F.rows(), 3);
+  queries.topRows(P.rows()) = P;
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    queries.row(P.rows() + f) = ((V.row(F(f, 0)) + V.row(F(f, 1)) + V.row(F(f, 2))) / 3.0).cast<float>();
+  const geo::PointGrid<float>::Points& Q = s.target->points;
   std::vector<int> idx;
   std::vector<float> sq;
+  geo::PointGrid<float> grid;
   for (auto _ : state) {
-    s.target->grid.nearest_all(P, idx, sq);   // samples -> target
-    geo::PointGrid<float> grid(P);            // rebuilt every step
-    grid.nearest_all(Q, idx, sq);             // target -> samples
-    s.target->grid.nearest_all(P.topRows(5120 < P.rows() ? 5120 : P.rows()), idx, sq);  // ~ face centroids
+    s.target->grid.nearest_all(queries, idx, sq);  // samples and face centroids -> target
+    grid.build(P);                                 // the grid over the samples, rebuilt every step
+    grid.nearest_all(Q, idx, sq);                  // target -> samples
+    benchmark::DoNotOptimize(idx.data());
   }
 }
 
@@ -125,6 +170,7 @@ void losses_tape(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(objective_iteration)->ArgsProduct({{1, 2}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(fit_from_sphere)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(losses_tape)->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK(sampling_5000)->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK(nearest_neighbours)->ArgsProduct({{1, 2}, {0, 1}})->Unit(benchmark::kMicrosecond)->UseRealTime();
