@@ -94,18 +94,39 @@ void Tape<T>::backward(const Tensor<T>& loss, LeafGradients leaves) {
   if (lv.rows() != 1 || lv.cols() != 1)
     throw_shape_error("backward", "the loss must be 1x1, got " + loss.shape());
   const std::size_t last = static_cast<std::size_t>(loss.id());
+  Node<T>& root = nodes_[last];
+  const bool accumulate = leaves == LeafGradients::accumulate_into_parameters && root.needs_grad;
+  // Claim the parameters for the whole pass (released on every exit), so that two tapes
+  // accumulating into one parameter at once are caught whenever their passes overlap.
+  struct Claims {
+    Tape<T>& tape;
+    std::size_t last;
+    bool active;
+    ~Claims() {
+      if (!active) return;
+      for (std::size_t i = 0; i <= last; ++i)
+        if (Node<T>& n = tape.nodes_[i]; n.leaf && n.needs_grad) n.leaf->claim.release(&tape);
+    }
+  } claims{*this, last, accumulate};
   for (std::size_t i = 0; i <= last; ++i) {
     Node<T>& n = nodes_[i];
     if (n.needs_grad) n.grad.setZero(n.value.rows(), n.value.cols());
+    if (accumulate && n.leaf && n.needs_grad && !n.leaf->claim.acquire(this)) {
+      claims.last = i == 0 ? 0 : i - 1;  // release only what this pass claimed
+      claims.active = i > 0;
+      assertion_failed(("another tape is accumulating into parameter '" + n.leaf->name +
+                        "' at the same time; run parallel passes with LeafGradients::keep_on_tape and reduce "
+                        "them with ad::DataParallel").c_str(),
+                       __FILE__, __LINE__);
+    }
   }
-  Node<T>& root = nodes_[last];
   if (!root.needs_grad) return;  // nothing on the tape depends on a parameter
   root.grad.setOnes();
   for (std::size_t i = last + 1; i-- > 0;) {
     const Node<T>& n = nodes_[i];
     if (n.needs_grad && n.backward) n.backward(*this, n);
   }
-  if (leaves == LeafGradients::accumulate_into_parameters) {
+  if (accumulate) {
     for (std::size_t i = 0; i <= last; ++i) {
       Node<T>& n = nodes_[i];
       if (n.leaf && n.needs_grad) {

@@ -8,8 +8,11 @@
 //
 // Leaves that outlive tapes (network weights, vertex positions) are Parameters. tape.leaf(p)
 // copies p.value onto the tape; backward() then adds the gradient into p.grad (gradients
-// accumulate until zero_grad()), or leaves it on the tape for the caller to reduce when several
-// tapes run in parallel over shared parameters (LeafGradients::keep_on_tape).
+// accumulate until zero_grad()), or leaves it on the tape when several tapes run in parallel over
+// shared parameters (LeafGradients::keep_on_tape), for ad::DataParallel (data_parallel.h) to
+// reduce in a fixed order. Accumulating into one Parameter from two tapes at once is a data race:
+// backward() claims every parameter it accumulates into for the whole pass, and a second tape
+// that finds a parameter claimed fails an internal assertion (InternalError) instead.
 //
 // How an op is written (see ops_*.cpp): push the node, compute its value, then record() it with a
 // captureless backward function next to the derivative identity:
@@ -22,6 +25,7 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <deque>
 #include <initializer_list>
 #include <string>
@@ -37,6 +41,28 @@ template <class T> struct Node;
 template <class T>
 using BackwardFn = void (*)(Tape<T>& tape, const Node<T>& node);
 
+// Which tape is accumulating into a Parameter's gradient right now (none: nullptr). Copying or
+// assigning a Parameter copies no claim.
+class GradientClaim {
+public:
+  GradientClaim() = default;
+  GradientClaim(const GradientClaim&) noexcept {}
+  GradientClaim& operator=(const GradientClaim&) noexcept { return *this; }
+  // True when the claim was free or already `owner`'s.
+  bool acquire(const void* owner) noexcept {
+    const void* expected = nullptr;
+    return owner_.compare_exchange_strong(expected, owner) || expected == owner;
+  }
+  void release(const void* owner) noexcept {
+    const void* expected = owner;
+    owner_.compare_exchange_strong(expected, nullptr);
+  }
+  bool held() const noexcept { return owner_.load() != nullptr; }
+
+private:
+  std::atomic<const void*> owner_{nullptr};
+};
+
 // A long-lived leaf: its value is optimised, its gradient accumulated across backward passes.
 template <class T>
 struct Parameter {
@@ -44,6 +70,7 @@ struct Parameter {
   Matrix<T> value;
   Matrix<T> grad;
   bool requires_grad = true;
+  GradientClaim claim;  // held by the tape accumulating into grad (backward, accumulate mode)
 
   Parameter() = default;
   Parameter(std::string n, Matrix<T> v)

@@ -14,6 +14,8 @@
 #include <benchmark/benchmark.h>
 #include <sys/resource.h>
 
+#include "autodiff/data_parallel.h"
+
 #include "common/parallel.h"
 #include "common/rng.h"
 #include "nn/layers/edge_conv.h"
@@ -110,8 +112,8 @@ const nn::TemplateHierarchy& default_template() {
 // Args: threads, batch size, conv kind (0 geo, 1 pointwise), width scale (percent of default),
 // batching (0: one pass over the concatenated batch, 1: one pass per sample on the same tape,
 // gradients accumulated in the parameters; the samples do not interact, so the gradient is the
-// same; 2: as 1, but two samples at a time on two tapes in parallel, leaf gradients kept on the
-// tapes and added into the parameters in tape order).
+// same; 2: as 1, but the samples spread over the free threads' tapes by ad::DataParallel, leaf
+// gradients kept on the tapes and added into the parameters in sample order).
 void model_step(benchmark::State& state) {
   pm::ThreadLimit limit(static_cast<int>(state.range(0)));
   const int B = static_cast<int>(state.range(1));
@@ -135,32 +137,23 @@ void model_step(benchmark::State& state) {
   for (const auto& b : batches) structures.push_back(nn::prepare_batch(b, config.k, config.cells_per_axis));
   const int rows_per_pass = (per_sample ? 1 : B) * model.template_vertices();
   const M target = M::Constant(rows_per_pass, 3, 0.1f);
-  ad::Tape<float> tape, second_tape;
+  ad::Tape<float> tape;
+  ad::DataParallel<float> parallel(model.parameters());
   const float weight = 1.0f / static_cast<float>(batches.size());
-  auto pass = [&](ad::Tape<float>& t, std::size_t b, ad::LeafGradients leaves) {
-    t.clear();
-    const auto out = model.forward(t, batches[b], structures[b]);
-    t.backward(ad::mean(ad::square(out - t.constant(target))) * weight, leaves);
-  };
-  auto add_leaf_gradients = [](ad::Tape<float>& t) {
-    for (std::size_t i = 0; i < t.size(); ++i)
-      if (const auto& n = t.node(static_cast<int>(i)); n.leaf && n.needs_grad) n.leaf->grad += n.grad;
+  auto loss = [&](ad::Tape<float>& t, int b) {
+    const auto out = model.forward(t, batches[static_cast<std::size_t>(b)], structures[static_cast<std::size_t>(b)]);
+    return ad::mean(ad::square(out - t.constant(target))) * weight;
   };
   auto step = [&] {
     for (auto* p : model.parameters()) p->zero_grad();
     if (!two_tapes) {
-      for (std::size_t b = 0; b < batches.size(); ++b) pass(tape, b, ad::LeafGradients::accumulate_into_parameters);
+      for (std::size_t b = 0; b < batches.size(); ++b) {
+        tape.clear();
+        tape.backward(loss(tape, static_cast<int>(b)));
+      }
       return;
     }
-    for (std::size_t b = 0; b < batches.size(); b += 2) {
-      pm::parallel_for(2, 1, [&](std::ptrdiff_t i0, std::ptrdiff_t i1) {
-        for (std::ptrdiff_t i = i0; i < i1; ++i)
-          if (b + static_cast<std::size_t>(i) < batches.size())
-            pass(i == 0 ? tape : second_tape, b + static_cast<std::size_t>(i), ad::LeafGradients::keep_on_tape);
-      });
-      add_leaf_gradients(tape);
-      if (b + 1 < batches.size()) add_leaf_gradients(second_tape);
-    }
+    parallel.accumulate(static_cast<int>(batches.size()), loss);
   };
   step();  // warm-up: the first pass allocates the tape's buffers, later passes reuse them
   for (auto _ : state) {
@@ -171,7 +164,7 @@ void model_step(benchmark::State& state) {
                                                        benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["params"] = static_cast<double>(model.parameter_count());
   state.counters["peak_rss_mb"] = peak_rss_mb();
-  state.counters["tape_nodes"] = static_cast<double>(tape.size());
+  state.counters["tapes"] = static_cast<double>(two_tapes ? parallel.tapes() : 1);
   state.counters["cells_per_cloud"] = static_cast<double>(structures[0].num_cells) / (per_sample ? 1 : B);
 }
 

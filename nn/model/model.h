@@ -18,8 +18,8 @@
 // pointers an optimiser holds stay valid. Initialisation: per layer (linear.h, edge_conv.h,
 // layer_norm.h), all drawn from one Rng seeded by `seed` in registration order.
 // forward() may run concurrently on several threads, each with its own tape (data-parallel
-// training with ad::LeafGradients::keep_on_tape): it only reads the weights, and the per-batch-size
-// template structure cache is guarded by a mutex.
+// training with ad::DataParallel, autodiff/data_parallel.h): it only reads the weights, and the
+// per-batch-size template structure cache is guarded by a mutex.
 #pragma once
 
 #include <memory>

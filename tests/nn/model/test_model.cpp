@@ -1,5 +1,7 @@
 #include <doctest/doctest.h>
 
+#include "autodiff/data_parallel.h"
+
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -271,24 +273,19 @@ TEST_CASE("two samples on two tapes in parallel give the gradient of one pass af
   nn::Model<float> model(c, nn::icosphere_template(), 6);
   std::vector<nn::BatchStructure> st;
   for (const auto& b : samples) st.push_back(nn::prepare_batch(b, c.k, c.cells_per_axis));
-  ad::Tape<float> tapes[2];
-  auto pass = [&](int i, ad::LeafGradients leaves) {
-    tapes[i].clear();
-    tapes[i].backward(ad::mean(ad::square(model.forward(tapes[i], samples[i], st[i]))), leaves);
-  };
+  auto loss = [&](ad::Tape<float>& t, int i) { return ad::mean(ad::square(model.forward(t, samples[i], st[i]))); };
   for (auto* p : model.parameters()) p->zero_grad();
-  pass(0, ad::LeafGradients::accumulate_into_parameters);
-  pass(1, ad::LeafGradients::accumulate_into_parameters);
+  ad::Tape<float> tape;
+  for (int i = 0; i < 2; ++i) {
+    tape.clear();
+    tape.backward(loss(tape, i));
+  }
   std::vector<ad::Matrix<float>> sequential;
   for (auto* p : model.parameters()) sequential.push_back(p->grad);
   for (auto* p : model.parameters()) p->zero_grad();
   ThreadLimit limit(2);
-  parallel_for(2, 1, [&](std::ptrdiff_t b, std::ptrdiff_t e) {
-    for (std::ptrdiff_t i = b; i < e; ++i) pass(static_cast<int>(i), ad::LeafGradients::keep_on_tape);
-  });
-  for (auto& t : tapes)
-    for (std::size_t i = 0; i < t.size(); ++i)
-      if (const auto& n = t.node(static_cast<int>(i)); n.leaf && n.needs_grad) n.leaf->grad += n.grad;
+  ad::DataParallel<float> dp(model.parameters());
+  dp.accumulate(2, loss);
   const auto params = model.parameters();
   for (std::size_t k = 0; k < params.size(); ++k) {
     INFO(params[k]->name);
