@@ -23,6 +23,64 @@ void Json::push_back(Json item) {
   std::get<Array>(value_).push_back(std::move(item));
 }
 
+const char* Json::kind() const {
+  switch (value_.index()) {
+    case 0: return "null";
+    case 1: return "a boolean";
+    case 2: case 3: return "a number";
+    case 4: return "a string";
+    case 5: return "an array";
+    default: return "an object";
+  }
+}
+
+const Json* Json::find(const std::string& key) const {
+  if (!is_object()) return nullptr;
+  for (const auto& [k, v] : std::get<Object>(value_))
+    if (k == key) return &v;
+  return nullptr;
+}
+
+const Json& Json::at(const std::string& key) const {
+  if (!is_object()) throw InputError(std::string("JSON: expected an object with key '") + key + "', got " + kind());
+  if (const Json* v = find(key)) return *v;
+  throw InputError("JSON: missing key '" + key + "'");
+}
+
+const Json::Object& Json::items() const {
+  if (!is_object()) throw InputError(std::string("JSON: expected an object, got ") + kind());
+  return std::get<Object>(value_);
+}
+
+const Json::Array& Json::elements() const {
+  if (!is_array()) throw InputError(std::string("JSON: expected an array, got ") + kind());
+  return std::get<Array>(value_);
+}
+
+const std::string& Json::as_string() const {
+  if (!is_string()) throw InputError(std::string("JSON: expected a string, got ") + kind());
+  return std::get<std::string>(value_);
+}
+
+double Json::as_number() const {
+  if (const auto* i = std::get_if<std::int64_t>(&value_)) return static_cast<double>(*i);
+  if (const auto* d = std::get_if<double>(&value_)) return *d;
+  throw InputError(std::string("JSON: expected a number, got ") + kind());
+}
+
+std::int64_t Json::as_int() const {
+  if (const auto* i = std::get_if<std::int64_t>(&value_)) return *i;
+  if (const auto* d = std::get_if<double>(&value_); d && std::isfinite(*d) && std::floor(*d) == *d &&
+                                                     std::abs(*d) < 9.007199254740992e15)
+    return static_cast<std::int64_t>(*d);
+  throw InputError(std::string("JSON: expected an integer, got ") + (is_number() ? "a fraction" : kind()));
+}
+
+bool Json::as_bool() const {
+  if (!is_bool()) throw InputError(std::string("JSON: expected a boolean, got ") + kind());
+  return std::get<bool>(value_);
+}
+
 std::string json_quote(const std::string& s) {
   std::string out = "\"";
   for (unsigned char c : s) {
