@@ -82,6 +82,22 @@ void Adam<T>::step() {
 }
 
 template <class T>
+void Adam<T>::set_state(State state) {
+  if (state.m.size() != params_.size() || state.v.size() != params_.size() || state.t < 0)
+    throw InputError("adam: the state holds " + std::to_string(state.m.size()) + " moments for " +
+                     std::to_string(params_.size()) + " parameters");
+  for (std::size_t k = 0; k < params_.size(); ++k) {
+    const auto& p = params_[k]->value;
+    if (state.m[k].rows() != p.rows() || state.m[k].cols() != p.cols() || state.v[k].rows() != p.rows() ||
+        state.v[k].cols() != p.cols())
+      throw InputError("adam: the state's moments of '" + params_[k]->name + "' do not match its shape");
+  }
+  m_ = std::move(state.m);
+  v_ = std::move(state.v);
+  t_ = state.t;
+}
+
+template <class T>
 void Adam<T>::zero_grad() {
   for (auto* p : params_) p->zero_grad();
 }

@@ -58,6 +58,15 @@ public:
   long steps_taken() const { return t_; }
   const ParameterList<T>& parameters() const { return params_; }
 
+  // The moments and step count, for checkpoints: set_state(state()) continues bit for bit.
+  // set_state throws InputError when the moments do not match the parameters' shapes.
+  struct State {
+    std::vector<ad::Matrix<T>> m, v;
+    long t = 0;
+  };
+  State state() const { return State{m_, v_, t_}; }
+  void set_state(State state);
+
 private:
   ParameterList<T> params_;
   AdamOptions options_;

@@ -89,3 +89,29 @@ TEST_CASE("learning-rate schedules") {
   CHECK(cos(1000) == doctest::Approx(0.1));
   for (long t = 11; t < 100; ++t) CHECK(cos(t) <= cos(t - 1));
 }
+
+TEST_CASE("Adam state: a run interrupted and continued from its state ends with the same bits") {
+  auto run = [](int steps, const optim::Adam<float>::State* from, optim::Adam<float>::State* out, ad::Matrix<float> start) {
+    ad::Parameter<float> p("p", start);
+    optim::Adam<float> adam({&p}, optim::AdamOptions{.lr = 0.05});
+    if (from) adam.set_state(*from);
+    for (int k = 0; k < steps; ++k) {
+      p.grad = p.value.array().cube() - 0.3f;  // gradient of sum(p^4 / 4 - 0.3 p)
+      adam.step();
+    }
+    if (out) *out = adam.state();
+    return p.value;
+  };
+  ad::Matrix<float> start(2, 2);
+  start << 1.0f, -2.0f, 0.5f, 3.0f;
+  const ad::Matrix<float> straight = run(20, nullptr, nullptr, start);
+  optim::Adam<float>::State half;
+  const ad::Matrix<float> middle = run(8, nullptr, &half, start);
+  CHECK(half.t == 8);
+  CHECK(run(12, &half, nullptr, middle) == straight);
+  optim::Adam<float>::State wrong = half;
+  wrong.m[0].resize(3, 1);
+  ad::Parameter<float> p("p", start);
+  optim::Adam<float> adam({&p}, optim::AdamOptions{});
+  CHECK_THROWS_AS(adam.set_state(wrong), InputError);
+}
