@@ -8,7 +8,7 @@
 #include <filesystem>
 
 #include "common/file_io.h"
-#include "tests/support/read_json.h"
+#include "common/json.h"
 #include "tests/support/run.h"
 
 namespace fs = std::filesystem;
@@ -25,30 +25,31 @@ TEST_CASE("pelvimesh demo: a phantom subject, every organ by every method, FE-re
   CHECK(r.out.find("to truth mm") != std::string::npos);
   CHECK(fs::exists(dir / "phantom/P000/labels.nii.gz"));
 
-  const auto summary = pm::test::read_json((dir / "demo.json").string());
-  CHECK(summary["input"] == (dir / "phantom/P000/labels.nii.gz").string());
-  REQUIRE(summary["organs"].size() == organs.size());
+  const auto summary = pm::Json::read((dir / "demo.json").string());
+  CHECK(summary.at("input").as_string() == (dir / "phantom/P000/labels.nii.gz").string());
+  REQUIRE(summary.at("organs").elements().size() == organs.size());
   for (std::size_t k = 0; k < organs.size(); ++k) {
-    const auto& organ = summary["organs"][k];
+    const auto& organ = summary.at("organs").elements()[k];
     CAPTURE(organs[k]);
-    CHECK(organ["organ"] == organs[k]);
-    CHECK(organ["labels"] == nlohmann::json::array({static_cast<int>(k) + 1}));
-    CHECK(organ["truth"] == (dir / "phantom/P000" / (organs[k] + ".stl")).string());
-    REQUIRE(organ["surfaces"].size() == methods.size());
+    CHECK(organ.at("organ").as_string() == organs[k]);
+    REQUIRE(organ.at("labels").elements().size() == 1);
+    CHECK(organ.at("labels").elements()[0].as_int() == static_cast<int>(k) + 1);
+    CHECK(organ.at("truth").as_string() == (dir / "phantom/P000" / (organs[k] + ".stl")).string());
+    REQUIRE(organ.at("surfaces").elements().size() == methods.size());
     for (std::size_t m = 0; m < methods.size(); ++m) {
-      const auto& s = organ["surfaces"][m];
+      const auto& s = organ.at("surfaces").elements()[m];
       CAPTURE(methods[m]);
-      CHECK(s["surface"] == methods[m]);
-      CHECK(s["fe_ready"] == true);
-      CHECK(s["native_dsc"].get<double>() > 0.95);
-      CHECK(s["distance_to_truth"]["mean_symmetric_mm"].get<double>() > 0.0);
-      CHECK(s["distance_to_truth"]["mean_symmetric_mm"].get<double>() < 1.0);  // sub-millimetre on 5 mm slices
-      CHECK(fs::exists(s["file"].get<std::string>()));
+      CHECK(s.at("surface").as_string() == methods[m]);
+      CHECK(s.at("fe_ready").as_bool());
+      CHECK(s.at("native_dsc").as_number() > 0.95);
+      CHECK(s.at("distance_to_truth").at("mean_symmetric_mm").as_number() > 0.0);
+      CHECK(s.at("distance_to_truth").at("mean_symmetric_mm").as_number() < 1.0);  // sub-millimetre on 5 mm slices
+      CHECK(fs::exists(s.at("file").as_string()));
     }
-    CHECK(organ["surfaces"][3]["vertices"] == 2562);  // the level-4 template
+    CHECK(organ.at("surfaces").elements()[3].at("vertices").as_int() == 2562);  // the level-4 template
     // The fit is closer to the true surface than marching cubes (docs/fit.md's fidelity table).
-    CHECK(organ["surfaces"][3]["distance_to_truth"]["mean_symmetric_mm"].get<double>() <
-          organ["surfaces"][0]["distance_to_truth"]["mean_symmetric_mm"].get<double>());
+    CHECK(organ.at("surfaces").elements()[3].at("distance_to_truth").at("mean_symmetric_mm").as_number() <
+          organ.at("surfaces").elements()[0].at("distance_to_truth").at("mean_symmetric_mm").as_number());
   }
 
   // A second run refuses to replace the outputs (one line, exit 1), and replaces them with --force.
@@ -62,9 +63,9 @@ TEST_CASE("pelvimesh demo: a phantom subject, every organ by every method, FE-re
                          " --labels bladder=1 --threads 1 --out-dir " + user.string());
   REQUIRE(u.exit_code == 0);
   CHECK(u.out.find("to truth") == std::string::npos);
-  const auto user_summary = pm::test::read_json((user / "demo.json").string());
-  REQUIRE(user_summary["organs"].size() == 1);
-  CHECK(user_summary["organs"][0]["surfaces"][3].count("distance_to_truth") == 0);
+  const auto user_summary = pm::Json::read((user / "demo.json").string());
+  REQUIRE(user_summary.at("organs").elements().size() == 1);
+  CHECK(user_summary.at("organs").elements()[0].at("surfaces").elements()[3].find("distance_to_truth") == nullptr);
   CHECK(pm::read_file((user / "bladder_fit.stl").string()) == pm::read_file((dir / "bladder_fit.stl").string()));
   CHECK(run_cli("demo --labels bladder=1 --out-dir " + user.string()).exit_code == 2);  // --labels needs --input
   fs::remove_all(dir);
