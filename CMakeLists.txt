@@ -43,36 +43,62 @@ if(CMAKE_BUILD_TYPE MATCHES "Rel")
   add_compile_definitions(EIGEN_NO_DEBUG)
 endif()
 
-# One library per folder; dependencies point one way:
+# One library per folder (recon/ is split by what it links); dependencies point one way:
 #   common <- autodiff <- nn
-#   common <- geometry
-#   autodiff, geometry <- optim <- recon <- pelvimesh (CLI)
-function(pelvimesh_library name folder)
-  file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
-  list(FILTER srcs EXCLUDE REGEX ".*/recon/cli/.*")
+#   common <- geometry <- tetra (the one Gmsh user), phantom
+#   autodiff, geometry <- optim <- recon (surface reconstruction: links neither Gmsh nor phantoms)
+#   recon, phantom <- train;  recon, phantom, tetra <- evaluate
+#   recon, phantom, tetra, train, evaluate <- the CLI
+# pelvimesh_library(NAME GLOBS... DEPENDS deps...): the sources matching the globs (relative to
+# the source tree; FOLDER/** for a folder with its sub-folders) as one static library.
+include(GNUInstallDirs)
+set(PELVIMESH_LIBRARIES)
+function(pelvimesh_library name)
+  cmake_parse_arguments(L "" "" "GLOBS;DEPENDS" ${ARGN})
+  set(srcs)
+  foreach(g ${L_GLOBS})
+    if(g MATCHES "/\\*\\*$")  # FOLDER/**: the .cpp files of the folder and its sub-folders
+      string(REGEX REPLACE "/\\*\\*$" "" base ${g})
+      file(GLOB_RECURSE found CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${base}/*.cpp)
+    else()
+      file(GLOB found CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${g})
+    endif()
+    list(APPEND srcs ${found})
+  endforeach()
   if(srcs)
     add_library(${name} STATIC ${srcs})
-    target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-    target_link_libraries(${name} PUBLIC ${ARGN})
+    target_include_directories(${name} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/pelvimesh>)
+    target_link_libraries(${name} PUBLIC ${L_DEPENDS})
   else()  # a folder whose code has not been written yet
     add_library(${name} INTERFACE)
-    target_include_directories(${name} INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
-    target_link_libraries(${name} INTERFACE ${ARGN})
+    target_include_directories(${name} INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                                                 $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/pelvimesh>)
+    target_link_libraries(${name} INTERFACE ${L_DEPENDS})
   endif()
+  string(REPLACE "pelvimesh_" "" export_name ${name})
+  set_target_properties(${name} PROPERTIES EXPORT_NAME ${export_name})
+  add_library(pelvimesh::${export_name} ALIAS ${name})
+  set(PELVIMESH_LIBRARIES ${PELVIMESH_LIBRARIES} ${name} PARENT_SCOPE)
 endfunction()
 
-pelvimesh_library(pelvimesh_common common Eigen3::Eigen TBB::tbb ZLIB::ZLIB)
-pelvimesh_library(pelvimesh_autodiff autodiff pelvimesh_common)
-pelvimesh_library(pelvimesh_geometry geometry pelvimesh_common nanoflann::nanoflann)
-pelvimesh_library(pelvimesh_nn nn pelvimesh_autodiff pelvimesh_geometry)
-pelvimesh_library(pelvimesh_optim optim pelvimesh_autodiff pelvimesh_geometry)
-pelvimesh_library(pelvimesh_recon recon pelvimesh_optim pelvimesh_nn pelvimesh_gmsh_dep)
+pelvimesh_library(pelvimesh_common GLOBS common/*.cpp DEPENDS Eigen3::Eigen TBB::tbb ZLIB::ZLIB)
+pelvimesh_library(pelvimesh_autodiff GLOBS autodiff/*.cpp DEPENDS pelvimesh_common)
+pelvimesh_library(pelvimesh_geometry GLOBS geometry/** DEPENDS pelvimesh_common nanoflann::nanoflann)
+pelvimesh_library(pelvimesh_nn GLOBS nn/** DEPENDS pelvimesh_autodiff pelvimesh_geometry)
+pelvimesh_library(pelvimesh_optim GLOBS optim/** DEPENDS pelvimesh_autodiff pelvimesh_geometry)
+pelvimesh_library(pelvimesh_recon GLOBS recon/*.cpp DEPENDS pelvimesh_optim pelvimesh_nn)
+pelvimesh_library(pelvimesh_phantom GLOBS recon/phantom/*.cpp DEPENDS pelvimesh_geometry)
+pelvimesh_library(pelvimesh_tetra GLOBS recon/tetra/*.cpp DEPENDS pelvimesh_geometry pelvimesh_gmsh_dep)
+pelvimesh_library(pelvimesh_train GLOBS recon/train/** DEPENDS pelvimesh_recon pelvimesh_phantom)
+pelvimesh_library(pelvimesh_evaluate GLOBS recon/evaluate/** DEPENDS pelvimesh_recon pelvimesh_phantom pelvimesh_tetra)
 
 # The subcommands are a library (the tests list them); main.cpp only dispatches.
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/recon/cli/*.cpp)
 list(FILTER cli_srcs EXCLUDE REGEX ".*/recon/cli/main\\.cpp$")
 add_library(pelvimesh_cli STATIC ${cli_srcs})
-target_link_libraries(pelvimesh_cli PUBLIC pelvimesh_recon)
+target_link_libraries(pelvimesh_cli PUBLIC pelvimesh_recon pelvimesh_phantom pelvimesh_tetra pelvimesh_train
+                                           pelvimesh_evaluate)
 target_compile_definitions(pelvimesh_cli PUBLIC PELVIMESH_VERSION="${PROJECT_VERSION}"
   PELVIMESH_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/examples/data")
 add_executable(pelvimesh ${CMAKE_CURRENT_SOURCE_DIR}/recon/cli/main.cpp)

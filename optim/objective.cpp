@@ -41,7 +41,8 @@ ObjectiveTerms evaluate_objective(const ad::Tensor<float>& V, const MeshStructur
     work.queries.row(np + f) = (vertices.row(s.F(f, 0)) + vertices.row(s.F(f, 1)) + vertices.row(s.F(f, 2))) / 3.0f;
   const bool gradients = tape.grad_enabled() && tape.needs_grad(V.id());
   auto gradient = [&](ad::Matrix<float>& g) { return gradients ? &g : nullptr; };
-  float edge = 0, laplacian = 0, normal = 0, consistency = 0;
+  float edge = 0, laplacian = 0, normal = 0, consistency = 0, exclusion = 0;
+  const bool excluding = w.exclusion != 0 && target.exclusion && !target.exclusion->neighbours.empty();
   pm::parallel_invoke(
       [&] {
         if (np + nf == 0) return;
@@ -62,6 +63,8 @@ ObjectiveTerms evaluate_objective(const ad::Tensor<float>& V, const MeshStructur
         if (w.laplacian != 0) laplacian = laplacian_term(vertices, s, gradient(work.laplacian_gradient));
         if (w.normal_consistency != 0)
           consistency = normal_consistency_term(vertices, s, gradient(work.consistency_gradient));
+        if (excluding)
+          exclusion = exclusion_term(vertices, *target.exclusion, target.frame, gradient(work.exclusion_gradient));
       });
   auto accumulate = [&](ad::Tensor<float>& term, ad::Tensor<float> value, double weight) {
     term = value;
@@ -80,6 +83,8 @@ ObjectiveTerms evaluate_objective(const ad::Tensor<float>& V, const MeshStructur
   if (w.normal_consistency != 0)
     accumulate(terms.normal_consistency,
                record_term("normal_consistency_loss", V, consistency, work.consistency_gradient), w.normal_consistency);
+  if (excluding)
+    accumulate(terms.exclusion, record_term("exclusion_loss", V, exclusion, work.exclusion_gradient), w.exclusion);
   if (!terms.total.valid()) throw InputError("objective: every weight is zero");
   return terms;
 }

@@ -10,6 +10,10 @@
 #include "common/rng.h"
 #include "geometry/point_grid.h"
 #include "geometry/sampling.h"
+#include <memory>
+
+#include "geometry/canonical.h"
+#include "optim/losses/exclusion_loss.h"
 #include "optim/losses/mesh_losses.h"
 
 namespace pm::optim {
@@ -20,6 +24,9 @@ struct ObjectiveWeights {
   double laplacian = 0.1;  // beta
   double normal = 0.01;   // gamma
   double normal_consistency = 0.0;  // optional regulariser, off in the paper's objective
+  // Non-interpenetration of one patient's organs (losses/exclusion_loss.h); active only when the
+  // target has exclusion fields (several organs reconstructed together).
+  double exclusion = 100.0;
 };
 
 // A target: points (with unit normals) sampled on the organ's initial surface, in the frame the
@@ -28,6 +35,9 @@ struct Target {
   ad::Matrix<float> points;   // #Q x 3
   ad::Matrix<float> normals;  // #Q x 3
   geo::PointGrid<float> grid;
+  geo::CanonicalFrame frame;  // canonical -> world mm of the frame the target is in
+  // The other organs of the patient to stay out of (null: none), in world mm through `frame`.
+  std::shared_ptr<const ExclusionFields> exclusion;
 
   Target(ad::Matrix<float> points, ad::Matrix<float> normals);
 };
@@ -50,11 +60,12 @@ struct ObjectiveWorkspace {
   std::vector<float> squared, squared_mesh;  // distances of the matches (unused)
   geo::PointGrid<float> mesh_grid;
   ad::Matrix<float> target_normals;
-  ad::Matrix<float> edge_gradient, laplacian_gradient, normal_gradient, consistency_gradient;  // dL/dV of each term
+  ad::Matrix<float> edge_gradient, laplacian_gradient, normal_gradient, consistency_gradient,
+      exclusion_gradient;  // dL/dV of each term
 };
 
 struct ObjectiveTerms {
-  ad::Tensor<float> total, chamfer, edge, laplacian, normal, normal_consistency;
+  ad::Tensor<float> total, chamfer, edge, laplacian, normal, normal_consistency, exclusion;
 };
 
 // Evaluates the objective for vertex positions V (#V x 3 on the tape) of a mesh with

@@ -59,7 +59,10 @@ FitTarget make_fit_target(const geo::Mesh& initial, const geo::Mask* /*mask*/, c
   const geo::MatX3d canonical_surface = frame.to_canonical(initial.V);
   const geo::SurfaceSamples samples = geo::sample_surface(canonical_surface, initial.F, options.target_points, rng);
   const geo::MatX3d normals = geo::sample_normals(canonical_surface, initial.F, samples);
-  return FitTarget{frame, optim::Target(samples.points.cast<float>(), normals.cast<float>())};
+  FitTarget result{frame, optim::Target(samples.points.cast<float>(), normals.cast<float>())};
+  result.target.frame = frame;
+  result.target.exclusion = options.exclusion;
+  return result;
 }
 
 FitResult fit_template(const geo::Mesh& initial, const FitOptions& options, const geo::Mask* mask,

@@ -82,6 +82,9 @@ struct FitOptions {
   // uterus 0.390 -> 0.384 mm, bladder unchanged (no fold); docs/fit.md.
   int polish_iterations = 100;
   double polish_lr_scale = 0.1;
+  // The other organs of the same patient to stay out of (optim/losses/exclusion_loss.h; null:
+  // none); make_fit_target puts them in the target.
+  std::shared_ptr<const optim::ExclusionFields> exclusion;
 };
 
 struct FitLogRow {
