@@ -83,6 +83,9 @@ function(pelvimesh_library name)
 endfunction()
 
 pelvimesh_library(pelvimesh_common GLOBS common/*.cpp DEPENDS Eigen3::Eigen TBB::tbb ZLIB::ZLIB)
+if(PELVIMESH_NATIVE)  # the same instruction set in every program that includes our headers (Eigen's ABI)
+  target_compile_options(pelvimesh_common PUBLIC -march=native -mno-avx512f)
+endif()
 pelvimesh_library(pelvimesh_autodiff GLOBS autodiff/*.cpp DEPENDS pelvimesh_common)
 pelvimesh_library(pelvimesh_geometry GLOBS geometry/** DEPENDS pelvimesh_common nanoflann::nanoflann)
 pelvimesh_library(pelvimesh_nn GLOBS nn/** DEPENDS pelvimesh_autodiff pelvimesh_geometry)
@@ -92,6 +95,11 @@ pelvimesh_library(pelvimesh_phantom GLOBS recon/phantom/*.cpp DEPENDS pelvimesh_
 pelvimesh_library(pelvimesh_tetra GLOBS recon/tetra/*.cpp DEPENDS pelvimesh_geometry pelvimesh_gmsh_dep)
 pelvimesh_library(pelvimesh_train GLOBS recon/train/** DEPENDS pelvimesh_recon pelvimesh_phantom)
 pelvimesh_library(pelvimesh_evaluate GLOBS recon/evaluate/** DEPENDS pelvimesh_recon pelvimesh_phantom pelvimesh_tetra)
+
+# Where the model is found without configuration (recon/model_location.h).
+set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/recon/model_location.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+  PELVIMESH_INSTALL_MODEL_DIR="${CMAKE_INSTALL_FULL_DATADIR}/pelvimesh/models"
+  PELVIMESH_SOURCE_MODEL_DIR="${CMAKE_CURRENT_SOURCE_DIR}/models")
 
 # The subcommands are a library (the tests list them); main.cpp only dispatches.
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/recon/cli/*.cpp)
@@ -103,6 +111,40 @@ target_compile_definitions(pelvimesh_cli PUBLIC PELVIMESH_VERSION="${PROJECT_VER
   PELVIMESH_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/examples/data")
 add_executable(pelvimesh ${CMAKE_CURRENT_SOURCE_DIR}/recon/cli/main.cpp)
 target_link_libraries(pelvimesh PRIVATE pelvimesh_cli)
+
+# Installation (`cmake --install build --prefix P`): the CLI, the bundled model, the libraries with
+# their headers, and a CMake package, so that another project can
+#   find_package(pelvimesh REQUIRED)  target_link_libraries(app PRIVATE pelvimesh::recon)
+# (pelvimesh::recon reconstructs surfaces and links neither Gmsh nor the phantom code; add
+# pelvimesh::tetra for tetrahedral meshes, pelvimesh::phantom for the synthetic cohort).
+install(TARGETS pelvimesh RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/pelvimesh/models
+        FILES_MATCHING PATTERN "*.pmw" PATTERN "README.md")
+foreach(folder common autodiff geometry nn optim recon)
+  install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${folder} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/pelvimesh
+          FILES_MATCHING PATTERN "*.h" PATTERN "cli" EXCLUDE)
+endforeach()
+set_target_properties(pelvimesh_gmsh_dep PROPERTIES EXPORT_NAME gmsh_dep)
+install(TARGETS ${PELVIMESH_LIBRARIES} pelvimesh_gmsh_dep EXPORT pelvimeshTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(EXPORT pelvimeshTargets NAMESPACE pelvimesh:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pelvimesh)
+include(CMakePackageConfigHelpers)
+file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/pelvimeshConfig.cmake.in CONTENT [=[
+@PACKAGE_INIT@
+include(CMakeFindDependencyMacro)
+find_dependency(Eigen3 3.4 NO_MODULE)
+find_dependency(TBB)
+find_dependency(nanoflann)
+find_dependency(ZLIB)
+include("${CMAKE_CURRENT_LIST_DIR}/pelvimeshTargets.cmake")
+check_required_components(pelvimesh)
+]=] @ONLY)
+configure_package_config_file(${CMAKE_CURRENT_BINARY_DIR}/pelvimeshConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/pelvimeshConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pelvimesh)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/pelvimeshConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/pelvimeshConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/pelvimeshConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pelvimesh)
 
 add_subdirectory(examples)
 if(PELVIMESH_TESTS)

@@ -1,0 +1,170 @@
+#include "recon/reconstruct.h"
+
+#include <algorithm>
+#include <chrono>
+#include <memory>
+#include <set>
+
+#include "common/error.h"
+#include "common/parallel.h"
+#include "geometry/mesh_measures.h"
+#include "geometry/morphology.h"
+#include "geometry/slice_interpolation.h"
+#include "geometry/surface_contacts.h"
+
+namespace pm::recon {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// World box of a mask's foreground voxel centres, padded by `pad` mm.
+geo::BoundingBox mask_box(const geo::Mask& mask, double pad) {
+  const geo::VoxelBox v = geo::bounding_box(mask);
+  geo::BoundingBox box{Eigen::Vector3d::Constant(1e300), Eigen::Vector3d::Constant(-1e300)};
+  for (int c = 0; c < 8; ++c) {
+    const Eigen::Vector3d p = mask.world(c & 1 ? v.end[0] - 1 : v.begin[0], c & 2 ? v.end[1] - 1 : v.begin[1],
+                                         c & 4 ? v.end[2] - 1 : v.begin[2]);
+    box.min = box.min.cwiseMin(p);
+    box.max = box.max.cwiseMax(p);
+  }
+  box.min.array() -= pad;
+  box.max.array() += pad;
+  return box;
+}
+
+// body(i) for i in [0, n), one organ per task.
+template <class F>
+void for_each_organ(int n, F&& body) {
+  pm::parallel_for(n, 1, [&](std::ptrdiff_t begin, std::ptrdiff_t end) {
+    for (std::ptrdiff_t i = begin; i < end; ++i) body(static_cast<int>(i));
+  });
+}
+
+bool overlap(const geo::BoundingBox& a, const geo::BoundingBox& b) {
+  return (a.min.array() <= b.max.array()).all() && (b.min.array() <= a.max.array()).all();
+}
+
+void validate(const std::vector<OrganRequest>& organs, const ReconstructOptions& options) {
+  if (organs.empty()) throw InputError("reconstruct: no organ requested");
+  std::set<std::string> names;
+  std::set<int> labels;
+  for (const auto& o : organs) {
+    if (!names.insert(o.name).second) throw InputError("reconstruct: organ '" + o.name + "' requested twice");
+    if (!labels.insert(o.label).second) throw InputError("reconstruct: label " + std::to_string(o.label) + " requested twice");
+  }
+  if (options.refine.iterations < 0) throw InputError("reconstruct: iterations must be >= 0");
+  if (!(options.contact_margin_mm >= 0)) throw InputError("reconstruct: the contact margin must be >= 0");
+}
+
+}  // namespace
+
+FitOptions hot_start_refinement(int iterations) {
+  FitOptions o;
+  o.iterations = iterations;
+  o.coarse_levels = 0;  // ignored with a start; said for the reader
+  return o;
+}
+
+bool Reconstruction::fe_ready() const {
+  for (const auto& o : organs)
+    if (!o.report.fe_ready()) return false;
+  for (const auto& c : contacts)
+    if (c.crossing_pairs > 0 || c.contained) return false;
+  return true;
+}
+
+Reconstruction reconstruct(const geo::LabelMap& labels, const std::vector<OrganRequest>& organs, TrainedModel& model,
+                           const ReconstructOptions& options, const std::string& source) {
+  validate(organs, options);
+  const int n = static_cast<int>(organs.size());
+  Reconstruction out;
+  out.organs.resize(static_cast<std::size_t>(n));
+
+  // 1. Inputs and the network's hot starts, organ by organ in parallel.
+  for_each_organ(n, [&](int i) {
+    OrganReconstruction& o = out.organs[static_cast<std::size_t>(i)];
+    o.name = organs[static_cast<std::size_t>(i)].name;
+    o.label = organs[static_cast<std::size_t>(i)].label;
+    auto t0 = Clock::now();
+    o.input = make_organ_input(labels, o.label, source, model.input_options(options.seed));
+    o.seconds_input = seconds_since(t0);
+    t0 = Clock::now();
+    o.slot = organ_slot(model, o.name);
+    o.known = o.slot != unknown_slot(model);
+    o.start = predict_canonical(model, o.input, o.slot);
+    o.seconds_network = seconds_since(t0);
+  });
+
+  // 2. The fields that keep neighbours apart: each organ's shape-based interpolation of its mask
+  //    (the signed distance whose zero set is its initial surface).
+  std::vector<std::shared_ptr<optim::ExclusionFields>> exclusion(static_cast<std::size_t>(n));
+  const bool refining = options.refine.iterations > 0;
+  if (options.separate_organs && refining && n > 1) {
+    std::vector<geo::ScalarField> field(static_cast<std::size_t>(n));
+    std::vector<geo::BoundingBox> box(static_cast<std::size_t>(n));
+    for_each_organ(n, [&](int i) {
+      const InitialSurface& s = out.organs[static_cast<std::size_t>(i)].input.initial;
+      geo::SliceInterpolationOptions si;
+      si.factor = model.input_options().surface.interpolation_factor;
+      field[static_cast<std::size_t>(i)] = geo::interpolate_slices(s.mask, si);
+      box[static_cast<std::size_t>(i)] = mask_box(s.mask, 0.5 * options.neighbour_distance_mm);
+    });
+    for (int i = 0; i < n; ++i) {
+      auto f = std::make_shared<optim::ExclusionFields>();
+      f->margin_mm = options.contact_margin_mm;
+      for (int j = 0; j < n; ++j)
+        if (j != i && overlap(box[static_cast<std::size_t>(i)], box[static_cast<std::size_t>(j)]))
+          f->neighbours.push_back(field[static_cast<std::size_t>(j)]);
+      if (f->neighbours.empty()) continue;
+      f->own = field[static_cast<std::size_t>(i)];
+      exclusion[static_cast<std::size_t>(i)] = std::move(f);
+    }
+  }
+
+  // 3. Refinement from the hot start (or the network's output alone), then each organ's checks.
+  for_each_organ(n, [&](int i) {
+    OrganReconstruction& o = out.organs[static_cast<std::size_t>(i)];
+    auto t0 = Clock::now();
+    FitOptions fit = options.refine;
+    fit.seed = options.seed;
+    fit.template_level = model.template_level;
+    fit.exclusion = exclusion[static_cast<std::size_t>(i)];
+    if (!refining) fit.untangle = false;  // the network's output as it is
+    o.fit = fit_template(o.input.initial.mesh, fit, &o.input.initial.mask, &o.start);
+    o.seconds_refine = seconds_since(t0);
+  });
+
+  // 4. Contacts between organs whose surfaces' boxes overlap; crossings repaired locally.
+  auto t0 = Clock::now();
+  if (n > 1) {
+    for (int a = 0; a < n; ++a)
+      for (int b = a + 1; b < n; ++b) {
+        geo::Mesh& ma = out.organs[static_cast<std::size_t>(a)].fit.mesh;
+        geo::Mesh& mb = out.organs[static_cast<std::size_t>(b)].fit.mesh;
+        const geo::SurfaceContact c = geo::surface_contact(ma, mb);
+        if (!c.touching()) continue;
+        OrganContact contact{a, b, static_cast<int>(c.crossing.size()), static_cast<int>(c.crossing.size())};
+        contact.contained = c.a_inside_b || c.b_inside_a;
+        if (!c.crossing.empty() && options.separate_organs && refining) {
+          const geo::SeparationResult r = geo::separate_surfaces(ma, mb);
+          contact.crossing_pairs = r.crossing_after;
+          contact.vertices_moved = r.moved_vertices;
+          contact.max_repair_mm = r.max_move_mm;
+        }
+        out.contacts.push_back(contact);
+      }
+    for (auto& o : out.organs) o.fit.canonical.V = o.fit.frame.to_canonical(o.fit.mesh.V);
+  }
+  out.seconds_contacts = seconds_since(t0);
+  for_each_organ(n, [&](int i) {
+    OrganReconstruction& o = out.organs[static_cast<std::size_t>(i)];
+    const auto t1 = Clock::now();
+    o.report = geo::check_mesh(o.fit.mesh);
+    o.seconds_checks = seconds_since(t1);
+  });
+  return out;
+}
+
+}  // namespace pm::recon

@@ -1,0 +1,80 @@
+// Hybrid inference (the paper's §2.4 and Fig. 1; ../shared/METHOD.md §1, §8): the organs of one
+// patient's label map, each given a hot start by the trained network and refined by the shared
+// objective, organs kept apart, checked.
+//
+// Per organ: make_organ_input (the same input training saw) -> predict_canonical (network
+// forward, no gradient recording) -> fit_template from that start for `iterations` steps (the
+// cold fit's objective and pipeline: untangling and polish when folds appear) -> world mm.
+// Organs of one patient are refined together: each one's objective carries the exclusion term
+// (optim/losses/exclusion_loss.h) against the signed distance fields of the organs near it, and
+// at the end every pair that could touch is checked for crossing triangles and containment
+// (geometry/surface_contacts.h); a contact that still crosses is repaired locally and reported.
+// Organs are independent given those fields, so they run in parallel (pm::parallel_for); the
+// result does not depend on the thread count.
+//
+// iterations = 0 returns the network's output as it is (no refinement, untangling or repair):
+// the "network alone" of the ablations; its checks are reported all the same.
+// Throws what make_organ_input throws (FileError naming `source`: a label absent, an empty mask)
+// and InputError for an empty organ list, a repeated name or label, or iterations < 0.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "geometry/mesh_checks.h"
+#include "recon/fit.h"
+#include "recon/hot_start.h"
+#include "recon/organ_input.h"
+
+namespace pm::recon {
+
+struct OrganRequest {
+  std::string name;  // e.g. "bladder"; a name the model does not know uses its "unknown" slot
+  int label = 0;
+};
+
+// The refinement from a hot start: the fit's options (its default objective and learning rate),
+// no coarse levels (a start replaces them).
+FitOptions hot_start_refinement(int iterations = 100);
+
+struct ReconstructOptions {
+  FitOptions refine = hot_start_refinement();  // refine.iterations = 0: the network alone
+  std::uint64_t seed = 0;                      // input points and refinement samples
+  bool separate_organs = true;                 // exclusion term + contact check and repair
+  double contact_margin_mm = 0.2;              // half the gap asked for where organs touch
+  double neighbour_distance_mm = 10.0;         // organs farther apart (mask boxes) are not neighbours
+};
+
+struct OrganReconstruction {
+  std::string name;
+  int label = 0;
+  int slot = 0;            // the model's organ slot used
+  bool known = true;       // false: organ-agnostic ("unknown") slot
+  OrganInput input;        // cleaned mask, initial surface, frame, input points
+  geo::MatX3d start;       // the network's prediction, canonical (#V x 3, template order)
+  FitResult fit;           // fit.mesh: the result in world mm (outward); fit.canonical
+  geo::MeshReport report;  // of fit.mesh, after any contact repair
+  double seconds_input = 0, seconds_network = 0, seconds_refine = 0, seconds_checks = 0;
+};
+
+// One pair of organs that could touch, after the refinement (and after repair, when needed).
+struct OrganContact {
+  int a = 0, b = 0;                  // indices into Reconstruction::organs
+  int crossing_pairs_refined = 0;    // triangle pairs of a and b that crossed after refinement
+  int crossing_pairs = 0;            // ... left in the result (0 unless the repair failed)
+  int vertices_moved = 0;            // by the repair
+  double max_repair_mm = 0;          // largest move of one vertex by the repair
+  bool contained = false;            // one organ inside the other (never repaired: reported)
+};
+
+struct Reconstruction {
+  std::vector<OrganReconstruction> organs;
+  std::vector<OrganContact> contacts;
+  double seconds_contacts = 0;
+  bool fe_ready() const;  // every organ FE-ready and no contact crossing or contained
+};
+
+Reconstruction reconstruct(const geo::LabelMap& labels, const std::vector<OrganRequest>& organs, TrainedModel& model,
+                           const ReconstructOptions& options, const std::string& source);
+
+}  // namespace pm::recon

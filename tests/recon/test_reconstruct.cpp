@@ -1,0 +1,120 @@
+// Hybrid inference on phantoms: organs 0.5 mm apart and labels that touch stay apart; the network
+// alone is returned as it is; bad requests are refused. A small untrained model stands in for
+// the bundled one (the pipeline is under test, not the training: tests/recon/test_train*.cpp).
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "common/error.h"
+#include "geometry/mesh_measures.h"
+#include "geometry/metrics.h"
+#include "geometry/surface_contacts.h"
+#include "nn/model/template_hierarchy.h"
+#include "recon/phantom/phantom.h"
+#include "recon/reconstruct.h"
+
+using namespace pm;
+
+namespace {
+
+recon::TrainedModel small_model() {
+  nn::ModelConfig c;
+  c.num_organs = 4;
+  c.point_width = c.template_width = 8;
+  c.unet_widths = {8, 12, 16};
+  nn::Model<float> model(c, nn::icosphere_template(4, 3), 3);
+  recon::TrainedModelInfo info;
+  info.organs = {"bladder", "uterus", "rectum"};
+  info.base = recon::HotStartBase::ellipsoid;
+  info.points = 512;
+  info.name = "untrained";
+  info.version = "test";
+  const std::string path = (std::filesystem::temp_directory_path() / "pelvimesh_test_reconstruct.pmw").string();
+  recon::save_trained_model(path, model, info);
+  return recon::load_trained_model(path);
+}
+
+const std::vector<recon::OrganRequest> pelvis = {{"bladder", 1}, {"uterus", 2}, {"rectum", 3}};
+
+}  // namespace
+
+TEST_CASE("reconstruct: a phantom pelvis (organs 0.5 mm apart) comes out FE-ready, close to the truth, organs apart") {
+  const phantom::Subject subject = phantom::generate_subject(5, 0);
+  recon::TrainedModel model = small_model();
+  const recon::Reconstruction r = recon::reconstruct(subject.labels, pelvis, model, {}, "phantom");
+  REQUIRE(r.organs.size() == 3);
+  for (int k = 0; k < 3; ++k) {
+    const recon::OrganReconstruction& o = r.organs[static_cast<std::size_t>(k)];
+    INFO(o.name << ": " << o.report.summary());
+    CHECK(o.report.fe_ready());
+    CHECK(o.known);
+    CHECK(o.fit.iterations == 100);
+    Rng rng(1);
+    const geo::SurfaceDistances d = geo::surface_distances(o.fit.mesh, subject.surfaces[static_cast<std::size_t>(k)], 5000, rng);
+    INFO("mean distance to the truth " << d.mean_symmetric << " mm");
+    CHECK(d.mean_symmetric < 1.0);
+    CHECK(geo::dice_against_mask(o.fit.mesh, o.input.initial.mask) > 0.95);
+  }
+  for (const auto& c : r.contacts) {
+    CHECK(c.crossing_pairs == 0);
+    CHECK_FALSE(c.contained);
+  }
+  for (int a = 0; a < 3; ++a)
+    for (int b = a + 1; b < 3; ++b)
+      CHECK_FALSE(geo::surface_contact(r.organs[static_cast<std::size_t>(a)].fit.mesh,
+                                       r.organs[static_cast<std::size_t>(b)].fit.mesh).touching());
+  CHECK(r.fe_ready());
+}
+
+TEST_CASE("reconstruct: two labels that touch along a wavy, oblique interface do not interpenetrate") {
+  // An ellipsoid cut in two by a wavy plane tilted against the 5 mm slices, on a sagittal-like
+  // 0.7 x 0.7 x 5 mm grid: the labels share every voxel face of the cut.
+  Eigen::Matrix4d A = Eigen::Matrix4d::Identity();
+  A(0, 0) = A(1, 1) = 0.7;
+  A(2, 2) = 5.0;
+  A.block<3, 1>(0, 3) = Eigen::Vector3d(-40, -30, -42);
+  geo::LabelMap labels({115, 87, 18}, A, 0);
+  for (int k = 0; k < 18; ++k)
+    for (int j = 0; j < 87; ++j)
+      for (int i = 0; i < 115; ++i) {
+        const Eigen::Vector3d x = labels.world(i, j, k);
+        if ((x.array() / Eigen::Array3d(32, 22, 30)).matrix().squaredNorm() > 1) continue;
+        labels.at(i, j, k) = x.x() - 0.3 * x.z() + 3.0 * std::sin(x.y() / 6.0) < 0 ? 1 : 2;
+      }
+  recon::TrainedModel model = small_model();
+  recon::ReconstructOptions apart;
+  const recon::Reconstruction r = recon::reconstruct(labels, {{"left", 1}, {"right", 2}}, model, apart, "touching");
+  REQUIRE(r.organs.size() == 2);
+  CHECK_FALSE(r.organs[0].known);  // names the model does not know: organ-agnostic slot
+  for (const auto& o : r.organs) {
+    CHECK(o.report.fe_ready());
+    CHECK(geo::dice_against_mask(o.fit.mesh, o.input.initial.mask) > 0.98);
+  }
+  CHECK_FALSE(geo::surface_contact(r.organs[0].fit.mesh, r.organs[1].fit.mesh).touching());
+  CHECK(r.fe_ready());
+  // Without the exclusion term and the repair, the two surfaces cross along the interface.
+  recon::ReconstructOptions together;
+  together.separate_organs = false;
+  const recon::Reconstruction crossed = recon::reconstruct(labels, {{"left", 1}, {"right", 2}}, model, together, "touching");
+  REQUIRE(crossed.contacts.size() == 1);
+  CHECK(crossed.contacts[0].crossing_pairs > 100);
+  CHECK_FALSE(crossed.fe_ready());
+}
+
+TEST_CASE("reconstruct: the network alone, and bad requests") {
+  const phantom::Subject subject = phantom::generate_subject(5, 1);
+  recon::TrainedModel model = small_model();
+  recon::ReconstructOptions alone;
+  alone.refine.iterations = 0;
+  const recon::Reconstruction r = recon::reconstruct(subject.labels, {{"bladder", 1}}, model, alone, "phantom");
+  REQUIRE(r.organs.size() == 1);
+  const recon::OrganReconstruction& o = r.organs[0];
+  CHECK(o.fit.iterations == 0);
+  CHECK((o.fit.canonical.V - o.start).cwiseAbs().maxCoeff() < 1e-6);  // the prediction, untouched
+  CHECK_THROWS_AS(recon::reconstruct(subject.labels, {}, model, {}, "phantom"), InputError);
+  CHECK_THROWS_AS(recon::reconstruct(subject.labels, {{"a", 1}, {"a", 2}}, model, {}, "phantom"), InputError);
+  CHECK_THROWS_AS(recon::reconstruct(subject.labels, {{"a", 1}, {"b", 1}}, model, {}, "phantom"), InputError);
+  CHECK_THROWS_WITH_AS(recon::reconstruct(subject.labels, {{"bladder", 9}}, model, {}, "phantom.nii.gz"),
+                       doctest::Contains("phantom.nii.gz"), FileError);
+}
