@@ -5,6 +5,7 @@ namespace pm::cli {
 int run_info(int argc, char** argv);
 int run_surface(int argc, char** argv);
 int run_fit(int argc, char** argv);
+int run_reconstruct(int argc, char** argv);
 int run_tetra(int argc, char** argv);
 int run_demo(int argc, char** argv);
 int run_phantom(int argc, char** argv);
@@ -17,6 +18,8 @@ const std::vector<Command>& commands() {
       {"phantom", "generate a synthetic pelvic MRI cohort: label maps, true surfaces, split", run_phantom},
       {"rasterize", "turn closed meshes into an MRI-like label map (partial volume)", run_rasterize},
       {"fit", "cold-start reconstruction: deform a sphere template onto each organ", run_fit},
+      {"reconstruct", "the main job: hybrid reconstruction of a patient's organs (network hot start + refinement)",
+       run_reconstruct},
       {"tetra", "fill closed organ surfaces with tetrahedra (Gmsh) and report element quality", run_tetra},
       {"demo", "run the main job on the bundled sample", run_demo},
   };
