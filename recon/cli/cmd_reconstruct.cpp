@@ -14,6 +14,7 @@
 #include "recon/cli/label_args.h"
 #include "recon/cli/outputs.h"
 #include "recon/model_location.h"
+#include "recon/organ_summary.h"
 #include "recon/reconstruct.h"
 #include "recon/reconstruct_report.h"
 #include "recon/tetra/tet_io.h"
