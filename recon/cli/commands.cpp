@@ -21,7 +21,7 @@ const std::vector<Command>& commands() {
       {"reconstruct", "the main job: hybrid reconstruction of a patient's organs (network hot start + refinement)",
        run_reconstruct},
       {"tetra", "fill closed organ surfaces with tetrahedra (Gmsh) and report element quality", run_tetra},
-      {"demo", "run the main job on the bundled sample", run_demo},
+      {"demo", "the main job on a generated phantom (or --input MASK): every method, checked, against the truth", run_demo},
   };
   return list;
 }
