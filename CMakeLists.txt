@@ -48,7 +48,7 @@ endif()
 #   common <- autodiff <- nn
 #   common <- geometry <- tetra (the one Gmsh user), phantom
 #   autodiff, geometry <- optim <- recon (surface reconstruction: links neither Gmsh nor phantoms)
-#   recon, phantom <- train;  recon, phantom, tetra <- evaluate
+#   recon, phantom <- train <- evaluate -> tetra
 #   recon, phantom, tetra, train, evaluate <- the CLI
 # pelvimesh_library(NAME GLOBS... DEPENDS deps...): the sources matching the globs (relative to
 # the source tree; FOLDER/** for a folder with its sub-folders) as one static library.
@@ -95,7 +95,7 @@ pelvimesh_library(pelvimesh_recon GLOBS recon/*.cpp DEPENDS pelvimesh_optim pelv
 pelvimesh_library(pelvimesh_phantom GLOBS recon/phantom/*.cpp DEPENDS pelvimesh_geometry)
 pelvimesh_library(pelvimesh_tetra GLOBS recon/tetra/*.cpp DEPENDS pelvimesh_geometry pelvimesh_gmsh_dep)
 pelvimesh_library(pelvimesh_train GLOBS recon/train/** DEPENDS pelvimesh_recon pelvimesh_phantom)
-pelvimesh_library(pelvimesh_evaluate GLOBS recon/evaluate/** DEPENDS pelvimesh_recon pelvimesh_phantom pelvimesh_tetra)
+pelvimesh_library(pelvimesh_evaluate GLOBS recon/evaluate/** DEPENDS pelvimesh_train pelvimesh_tetra)
 
 # Where the model is found without configuration (recon/model_location.h).
 set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/recon/model_location.cpp APPEND PROPERTY COMPILE_DEFINITIONS
