@@ -1,0 +1,120 @@
+// `pelvimesh reconstruct` as a user runs it: a phantom subject's organs, outputs and JSON, the same
+// bytes twice and with 1 or 2 threads; bad input answered in one line with nothing left behind.
+// A small untrained model (saved by the test) stands in for the bundled one.
+#include <doctest/doctest.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <filesystem>
+
+#include "common/file_io.h"
+#include "nn/model/template_hierarchy.h"
+#include "recon/hot_start.h"
+#include "tests/support/read_json.h"
+#include "tests/support/run.h"
+#include "tests/support/snapshot.h"
+
+namespace fs = std::filesystem;
+using pm::test::run_cli;
+
+namespace {
+
+struct Folder {
+  fs::path path;
+  Folder() : path(fs::temp_directory_path() / ("pelvimesh_test_cli_reconstruct_" + std::to_string(::getpid()))) {
+    fs::remove_all(path);
+    fs::create_directories(path);
+    // A phantom subject and a small model.
+    REQUIRE(run_cli("phantom --subjects 1 --seed 4 -o " + (path / "cohort").string()).exit_code == 0);
+    pm::nn::ModelConfig c;
+    c.point_width = c.template_width = 8;
+    c.unet_widths = {8, 12, 16};
+    pm::nn::Model<float> model(c, pm::nn::icosphere_template(4, 3), 5);
+    pm::recon::TrainedModelInfo info;
+    info.organs = {"bladder", "uterus", "rectum"};
+    info.base = pm::recon::HotStartBase::ellipsoid;
+    info.points = 512;
+    info.name = "test";
+    pm::recon::save_trained_model(model_path(), model, info);
+  }
+  ~Folder() { fs::remove_all(path); }
+  std::string labels() const { return (path / "cohort/P000/labels.nii.gz").string(); }
+  std::string model_path() const { return (path / "model.pmw").string(); }
+  std::string operator/(const std::string& name) const { return (path / name).string(); }
+};
+
+int lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
+
+}  // namespace
+
+TEST_CASE("reconstruct: a patient's organs, surfaces + tets + JSON, reproducible, exit codes") {
+  Folder f;
+  const std::string common = " --labels bladder=1,uterus=2,rectum=3 --model " + f.model_path();
+  const auto r = run_cli("reconstruct " + f.labels() + common + " --out-dir " + (f / "out") + " --json " + (f / "s.json") +
+                         " --tetra " + (f / "out/model.msh") + " --log " + (f / "log.csv") + " --threads 2");
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  for (const char* organ : {"bladder", "uterus", "rectum"}) CHECK(fs::exists(f / (std::string("out/") + organ + ".stl")));
+  CHECK(fs::exists(f / "out/model.msh"));
+  const auto j = pm::test::read_json(f / "s.json");
+  CHECK(j["fe_ready"] == true);
+  CHECK(j["model"]["name"] == "test");
+  CHECK(j["model"]["checksum"].get<std::string>().size() == 16);
+  REQUIRE(j["organs"].size() == 3);
+  for (const auto& o : j["organs"]) {
+    CHECK(o["iterations"] == 100);
+    CHECK(o["surface"]["fe_ready"] == true);
+    CHECK(o["surface"]["native_dsc"].get<double>() > 0.95);
+    CHECK(o["seconds"]["network"].get<double>() > 0);
+  }
+  CHECK(j["tetra"]["tets"].get<int>() > 1000);
+  CHECK(j["tetra"]["inverted"] == 0);
+  const pm::Bytes log = pm::read_file(f / "log.csv");
+  CHECK(std::string(log.begin(), log.end()).rfind("organ,iteration,", 0) == 0);
+
+  // Same bytes with one thread; refused without --force; --iterations 0 is the network alone.
+  const auto one = run_cli("reconstruct " + f.labels() + common + " --out-dir " + (f / "one") + " --threads 1");
+  REQUIRE(one.exit_code == 0);
+  for (const char* organ : {"bladder", "uterus", "rectum"})
+    CHECK(pm::read_file(f / (std::string("out/") + organ + ".stl")) == pm::read_file(f / (std::string("one/") + organ + ".stl")));
+  const auto again = run_cli("reconstruct " + f.labels() + common + " --out-dir " + (f / "one"));
+  CHECK(again.exit_code == 1);
+  CHECK(lines(again.err) == 1);
+  const auto alone = run_cli("reconstruct " + f.labels() + " --labels bladder=1 --model " + f.model_path() +
+                             " --iterations 0 --format obj --out-dir " + (f / "alone"));
+  CHECK(alone.exit_code == 0);
+  CHECK(fs::exists(f / "alone/bladder.obj"));
+}
+
+TEST_CASE("reconstruct: bad input is one line, exit 1 or 2, and leaves nothing behind") {
+  Folder f;
+  pm::write_file_atomic(f / "damaged.pmw", std::string("PMWF garbage"));
+  pm::write_file_atomic(f / "a_file", std::string("not a folder"));
+  struct Case {
+    std::string args;
+    int exit_code;
+    std::string names;  // what the error line must mention
+  };
+  const std::string model = " --model " + f.model_path();
+  const std::vector<Case> cases = {
+      {f.labels() + " --labels bladder=9" + model + " --out-dir " + (f / "o1"), 1, "labels.nii.gz"},
+      {f.labels() + " --labels bladder=1 --model " + (f / "damaged.pmw") + " --out-dir " + (f / "o2"), 1, "damaged.pmw"},
+      {f.labels() + " --labels bladder=1 --model " + (f / "missing.pmw") + " --out-dir " + (f / "o3"), 1, "missing.pmw"},
+      {(f / "missing.nii.gz") + " --labels bladder=1" + model + " --out-dir " + (f / "o4"), 1, "missing.nii.gz"},
+      {f.labels() + " --labels bladder=1" + model + " --out-dir " + (f / "a_file/sub"), 1, "a_file"},
+      {f.labels() + " --labels bladder=1,bladder=2" + model + " --out-dir " + (f / "o5"), 2, "bladder"},
+      {f.labels() + " --labels bladder=1" + model + " --out-dir " + (f / "o6") + " --format xyz", 2, "--format"},
+      {f.labels() + " --labels bladder=1" + model + " --out-dir " + (f / "o7") + " --iterations -3", 2, "--iterations"},
+      {f.labels() + " --labels bladder=1" + model, 2, "--out-dir"},
+  };
+  for (const Case& c : cases) {
+    CAPTURE(c.args);
+    const auto before = pm::test::snapshot(f.path.string());
+    const auto r = run_cli("reconstruct " + c.args);
+    CHECK(r.exit_code == c.exit_code);
+    CHECK(lines(r.err) == 1);
+    CHECK(r.err.find(c.names) != std::string::npos);
+    CHECK(pm::test::snapshot_diff(before, pm::test::snapshot(f.path.string())) == "");
+  }
+}
