@@ -40,7 +40,7 @@ int run_rasterize(int argc, char** argv) {
     std::vector<std::string> meshes;
     std::string like, out, labels_text;
     bool sagittal = false, force = false, json = false;
-    double obliquity = 0.0;
+    double obliquity = 0.0, slice_phase = 0.0;
     int supersample = 5, threads = 0;
     std::uint64_t seed = 0;
     args.positional("MESH", "closed triangle meshes (.stl .obj .ply .off .vtk)", &meshes, 1, -1);
@@ -49,6 +49,7 @@ int run_rasterize(int argc, char** argv) {
     args.option("labels", 0, "L1,L2,...", "label of each mesh (default 1, 2, ...)", &labels_text);
     args.option("supersample", 0, "S", "partial-volume samples per voxel axis (1..16)", &supersample);
     args.option("obliquity", 0, "DEG", "with --sagittal-mri: largest random tilt of the grid", &obliquity);
+    args.option("slice-phase", 0, "F", "with --sagittal-mri: shift of the slices, in [0, 1) slice spacings", &slice_phase);
     args.option("seed", 0, "S", "random seed of the tilt", &seed);
     args.option("threads", 0, "N", "worker threads (0: all cores)", &threads);
     args.option("output", 'o', "MASK", "output label map (.nii or .nii.gz)", &out);
@@ -60,6 +61,8 @@ int run_rasterize(int argc, char** argv) {
     if (supersample < 1 || supersample > 16) throw UsageError("--supersample: must be in [1, 16]");
     if (!(obliquity >= 0.0 && obliquity <= 15.0)) throw UsageError("--obliquity: must be in [0, 15] degrees");
     if (!sagittal && obliquity > 0.0) throw UsageError("--obliquity needs --sagittal-mri");
+    if (!(slice_phase >= 0.0 && slice_phase < 1.0)) throw UsageError("--slice-phase: must be in [0, 1)");
+    if (!sagittal && slice_phase > 0.0) throw UsageError("--slice-phase needs --sagittal-mri");
     const std::vector<int> labels = parse_labels(labels_text, meshes.size());
     std::vector<std::string> inputs = meshes;
     if (!like.empty()) inputs.push_back(like);
@@ -74,6 +77,7 @@ int run_rasterize(int argc, char** argv) {
     if (sagittal) {
       phantom::SagittalMriOptions mri;
       mri.max_obliquity_deg = obliquity;
+      mri.slice_phase = slice_phase;
       Rng rng(seed);
       grid = phantom::sagittal_mri_grid(pointers, mri, rng);
     } else {

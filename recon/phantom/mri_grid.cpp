@@ -12,7 +12,7 @@ namespace pm::phantom {
 
 ImageGrid sagittal_mri_grid(const std::vector<const geo::Mesh*>& meshes, const SagittalMriOptions& o, Rng& rng) {
   if (o.matrix_i < 1 || o.matrix_j < 1 || !(o.fov_mm > 0) || !(o.slice_spacing_mm > 0) || o.margin_slices < 0 ||
-      !(o.max_obliquity_deg >= 0 && o.max_obliquity_deg <= 45))
+      !(o.max_obliquity_deg >= 0 && o.max_obliquity_deg <= 45) || !(o.slice_phase >= 0 && o.slice_phase < 1))
     throw InputError("sagittal MRI grid: bad options");
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
   for (const geo::Mesh* m : meshes)
@@ -56,7 +56,7 @@ ImageGrid sagittal_mri_grid(const std::vector<const geo::Mesh*>& meshes, const S
   ImageGrid g;
   g.dims = {o.matrix_i, o.matrix_j, slices};
   const Eigen::Vector3d half((o.matrix_i - 1) / 2.0, (o.matrix_j - 1) / 2.0, (slices - 1) / 2.0);
-  const Eigen::Vector3d first = mid - spacing.cwiseProduct(half);
+  const Eigen::Vector3d first = mid - spacing.cwiseProduct(half) + Eigen::Vector3d(0, 0, o.slice_phase * o.slice_spacing_mm);
   g.voxel_to_world.topLeftCorner<3, 3>() = R * spacing.asDiagonal();
   g.voxel_to_world.block<3, 1>(0, 3) = centre + R * first;
   for (int r = 0; r < 4; ++r)

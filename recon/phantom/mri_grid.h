@@ -8,7 +8,8 @@
 // between slice centres (the 1 mm gap is not modelled: a mask on this grid is what a
 // segmentation of such a series gives).
 // Placement: the grid is centred on the meshes' extent along its own axes; the slices cover the
-// extent along k plus margin_slices on each side.
+// extent along k plus margin_slices on each side. slice_phase in [0, 1) then shifts the slices
+// along k by that fraction of the slice spacing (where the slices cut the anatomy).
 // Obliquity: a rotation by an angle uniform in [0, max_obliquity_deg] about a random axis,
 // applied to the voxel axes about the box centre (drawn from `rng` only when max > 0).
 // The affine is rounded to float, as a NIfTI sform stores it, so the grid written to disk is
@@ -33,6 +34,7 @@ struct SagittalMriOptions {
   double slice_spacing_mm = 5.0;   // between slice centres
   int margin_slices = 2;
   double max_obliquity_deg = 0.0;  // 0: axis-aligned
+  double slice_phase = 0.0;        // in [0, 1): shift of the slices, in slice spacings
 };
 
 struct ImageGrid {
