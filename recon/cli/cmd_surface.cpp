@@ -21,7 +21,8 @@ geo::Smoother parse_smoother(const std::string& s) {
   if (s == "laplacian") return geo::Smoother::laplacian;
   if (s == "taubin") return geo::Smoother::taubin;
   if (s == "hc") return geo::Smoother::hc;
-  throw UsageError("--smooth: expected none, laplacian, taubin or hc, got '" + s + "'");
+  if (s == "windowed-sinc") return geo::Smoother::windowed_sinc;
+  throw UsageError("--smooth: expected none, laplacian, taubin, hc or windowed-sinc, got '" + s + "'");
 }
 
 }  // namespace
@@ -35,10 +36,11 @@ int run_surface(int argc, char** argv) {
     ArgParser args("surface",
                    "Extracts a closed surface (world mm) of one organ from a label map: largest component,\n"
                    "cavities filled, marching cubes on the voxels or on the shape-based interpolation of the\n"
-                   "slices, then optional smoothing (Laplacian 0.5 x 10, Taubin 0.5/-0.53 x 10, HC 0.1/0.5 x 10).");
+                   "slices, then optional smoothing (Laplacian 0.5 x 10, Taubin 0.5/-0.53 x 10, HC 0.1/0.5 x 10,\n"
+                   "windowed sinc 20 iterations, pass band 0.01: 3D Slicer's default).");
     args.positional("MASK", "label map or binary mask (.nii / .nii.gz)", &inputs);
     args.option("label", 0, "N[,M...]", "label(s) of the organ; default: the only label present", &label);
-    args.option("smooth", 0, "METHOD", "none, laplacian, taubin or hc", &smooth);
+    args.option("smooth", 0, "METHOD", "none, laplacian, taubin, hc or windowed-sinc", &smooth);
     args.flag("interpolate", "marching cubes on the signed distance interpolated between slices", &interpolate);
     args.option("factor", 0, "K", "new slices per thick slice with --interpolate (0: about isotropic)", &factor);
     args.option("output", 'o', "OUT", "surface file (.stl, .obj, .ply, .off, .vtk)", &output);

@@ -12,6 +12,7 @@
 #include "geometry/laplacian.h"
 #include "geometry/mesh_measures.h"
 #include "geometry/smoothing.h"
+#include "geometry/topology.h"
 
 using namespace pm::geo;
 
@@ -149,4 +150,61 @@ TEST_CASE("smoothing: zero iterations is the identity; bad options throw") {
   Mesh bad = m;
   bad.F(0, 0) = static_cast<int>(m.V.rows());
   CHECK_THROWS_AS(laplacian_smooth(bad), pm::InputError);
+}
+
+TEST_CASE("windowed sinc: the Chebyshev series in (I + W) / 2, gain 1 at the pass band, no shrinkage") {
+  // Coefficients: the filter f(k) = sum_i c_i T_i(1 - k/2) passes k_pb with gain 1 (1e-3, the
+  // Newton tolerance) and attenuates the high frequencies.
+  const WindowedSincOptions o;
+  const std::vector<double> c = windowed_sinc_coefficients(o);
+  REQUIRE(c.size() == 21);
+  auto gain = [&](double k) {
+    double f = 0.0;
+    for (std::size_t i = 0; i < c.size(); ++i) f += c[i] * std::cos(static_cast<double>(i) * std::acos(1.0 - 0.5 * k));
+    return f;
+  };
+  CHECK(gain(o.pass_band) == doctest::Approx(1.0).epsilon(1e-3));
+  CHECK(std::abs(gain(0.5)) < 0.05);
+  CHECK(std::abs(gain(1.5)) < 0.05);
+
+  // Naive reference: the same polynomial with a dense averaging matrix W, T_i by the recursion.
+  const Mesh m = noisy_sphere(1, 0.1, 11);
+  const int n = static_cast<int>(m.V.rows());
+  const auto rings = vertex_neighbors(m.F, n);
+  Eigen::MatrixXd W = Eigen::MatrixXd::Zero(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j : rings[static_cast<std::size_t>(i)]) W(i, j) = 1.0 / static_cast<double>(rings[static_cast<std::size_t>(i)].size());
+  const Eigen::MatrixXd A = 0.5 * (Eigen::MatrixXd::Identity(n, n) + W);
+  const Eigen::RowVector3d lo = m.V.colwise().minCoeff(), hi = m.V.colwise().maxCoeff();
+  const Eigen::RowVector3d centre = 0.5 * (lo + hi);
+  const double length = (hi - lo).norm();
+  const Eigen::MatrixXd X = (m.V.rowwise() - centre) / length;
+  Eigen::MatrixXd t0 = X, t1 = A * X, sum = c[0] * t0 + c[1] * t1;
+  for (std::size_t i = 2; i < c.size(); ++i) {
+    Eigen::MatrixXd t2 = 2.0 * A * t1 - t0;
+    sum += c[i] * t2;
+    t0 = t1;
+    t1 = t2;
+  }
+  const Eigen::MatrixXd expected = (sum * length).rowwise() + centre;
+  const Mesh s = windowed_sinc_smooth(m);
+  CHECK(s.F == m.F);
+  CHECK(max_abs(s.V - expected) < 1e-12);
+
+  // With normalised coordinates the result moves with the mesh: translation and scale commute.
+  Mesh moved = m;
+  moved.V = (3.0 * m.V).rowwise() + Eigen::RowVector3d(10, -4, 7);
+  CHECK(max_abs(windowed_sinc_smooth(moved).V - ((3.0 * s.V).rowwise() + Eigen::RowVector3d(10, -4, 7))) < 1e-11);
+
+  // A noisy sphere gets rounder without the Laplacian's shrinkage.
+  const Mesh noisy = noisy_sphere(4, 0.03, 7);
+  const Mesh ws = windowed_sinc_smooth(noisy), lap = laplacian_smooth(noisy);
+  CHECK(radius_variance(ws) < 0.25 * radius_variance(noisy));
+  const double vol0 = signed_volume(noisy);
+  CHECK(std::abs(signed_volume(ws) - vol0) < 0.2 * (vol0 - signed_volume(lap)));
+  CHECK(smooth(noisy, Smoother::windowed_sinc).V == ws.V);
+
+  CHECK_THROWS_AS(windowed_sinc_smooth(m, {.iterations = 0}), pm::InputError);
+  CHECK_THROWS_AS(windowed_sinc_smooth(m, {.pass_band = 0.0}), pm::InputError);
+  CHECK_THROWS_AS(windowed_sinc_smooth(m, {.pass_band = 2.0}), pm::InputError);
 }
