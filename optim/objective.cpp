@@ -41,7 +41,7 @@ ObjectiveTerms evaluate_objective(const ad::Tensor<float>& V, const MeshStructur
     work.queries.row(np + f) = (vertices.row(s.F(f, 0)) + vertices.row(s.F(f, 1)) + vertices.row(s.F(f, 2))) / 3.0f;
   const bool gradients = tape.grad_enabled() && tape.needs_grad(V.id());
   auto gradient = [&](ad::Matrix<float>& g) { return gradients ? &g : nullptr; };
-  float edge = 0, laplacian = 0, normal = 0, consistency = 0;
+  float edge = 0, laplacian = 0, normal = 0, consistency = 0, edge_length = 0, laplacian_norm = 0;
   pm::parallel_invoke(
       [&] {
         if (np + nf == 0) return;
@@ -62,6 +62,9 @@ ObjectiveTerms evaluate_objective(const ad::Tensor<float>& V, const MeshStructur
         if (w.laplacian != 0) laplacian = laplacian_term(vertices, s, gradient(work.laplacian_gradient));
         if (w.normal_consistency != 0)
           consistency = normal_consistency_term(vertices, s, gradient(work.consistency_gradient));
+        if (w.edge_length != 0) edge_length = edge_length_term(vertices, s, gradient(work.edge_length_gradient));
+        if (w.laplacian_norm != 0)
+          laplacian_norm = laplacian_norm_term(vertices, s, gradient(work.laplacian_norm_gradient));
       });
   auto accumulate = [&](ad::Tensor<float>& term, ad::Tensor<float> value, double weight) {
     term = value;
@@ -80,6 +83,11 @@ ObjectiveTerms evaluate_objective(const ad::Tensor<float>& V, const MeshStructur
   if (w.normal_consistency != 0)
     accumulate(terms.normal_consistency,
                record_term("normal_consistency_loss", V, consistency, work.consistency_gradient), w.normal_consistency);
+  if (w.edge_length != 0)
+    accumulate(terms.edge_length, record_term("edge_length_loss", V, edge_length, work.edge_length_gradient), w.edge_length);
+  if (w.laplacian_norm != 0)
+    accumulate(terms.laplacian_norm,
+               record_term("laplacian_norm_loss", V, laplacian_norm, work.laplacian_norm_gradient), w.laplacian_norm);
   if (!terms.total.valid()) throw InputError("objective: every weight is zero");
   return terms;
 }

@@ -20,6 +20,8 @@ struct ObjectiveWeights {
   double laplacian = 0.1;  // beta
   double normal = 0.01;   // gamma
   double normal_consistency = 0.0;  // optional regulariser, off in the paper's objective
+  double edge_length = 0.0;         // PyTorch3D's mean squared edge length (target 0), off
+  double laplacian_norm = 0.0;      // PyTorch3D's unsquared uniform Laplacian, off
 };
 
 // A target: points (with unit normals) sampled on the organ's initial surface, in the frame the
@@ -51,10 +53,11 @@ struct ObjectiveWorkspace {
   geo::PointGrid<float> mesh_grid;
   ad::Matrix<float> target_normals;
   ad::Matrix<float> edge_gradient, laplacian_gradient, normal_gradient, consistency_gradient;  // dL/dV of each term
+  ad::Matrix<float> edge_length_gradient, laplacian_norm_gradient;
 };
 
 struct ObjectiveTerms {
-  ad::Tensor<float> total, chamfer, edge, laplacian, normal, normal_consistency;
+  ad::Tensor<float> total, chamfer, edge, laplacian, normal, normal_consistency, edge_length, laplacian_norm;
 };
 
 // Evaluates the objective for vertex positions V (#V x 3 on the tape) of a mesh with

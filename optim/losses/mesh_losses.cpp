@@ -276,6 +276,63 @@ Tensor<T> laplacian_loss(const Tensor<T>& V, const MeshStructure& s) {
   return term_op("laplacian_loss", V, s, [&](const Matrix<T>& X, Matrix<T>* g) { return laplacian_term(X, s, g); });
 }
 
+// L = 1/E sum_e |V_a - V_b|^2  ->  dL/dV_a += 2 (V_a - V_b) / E, dL/dV_b -= the same.
+template <class T>
+T edge_length_term(const Matrix<T>& X, const MeshStructure& s, Matrix<T>* gradient) {
+  check_positions("edge_length_loss", X, s);
+  const std::size_t E = s.edge_a.size();
+  if (gradient) gradient->setZero(X.rows(), 3);
+  const T scale = T(2) / static_cast<T>(E);
+  double total = 0;
+  for (std::size_t e = 0; e < E; ++e) {
+    const int a = s.edge_a[e], b = s.edge_b[e];
+    const Vec3<T> d = row3(X, a) - row3(X, b);
+    total += static_cast<double>(d.squaredNorm());
+    if (!gradient) continue;
+    row3(*gradient, a) += scale * d;
+    row3(*gradient, b) -= scale * d;
+  }
+  return static_cast<T>(total / static_cast<double>(E));
+}
+
+template <class T>
+Tensor<T> edge_length_loss(const Tensor<T>& V, const MeshStructure& s) {
+  return term_op("edge_length_loss", V, s, [&](const Matrix<T>& X, Matrix<T>* g) { return edge_length_term(X, s, g); });
+}
+
+// d_i as in laplacian_term, L = mean |d_i|: dL/dd_i = d_i / (|d_i| #V) (0 at d_i = 0), then
+// dL/dV_i += dL/dd_i, dL/dV_j -= dL/dd_i / |N_i|.
+template <class T>
+T laplacian_norm_term(const Matrix<T>& X, const MeshStructure& s, Matrix<T>* gradient) {
+  check_positions("laplacian_norm_loss", X, s);
+  const Index nv = s.num_vertices;
+  PELVIMESH_ASSERT(static_cast<Index>(s.ring_offset.size()) == nv + 1);
+  if (gradient) gradient->setZero(nv, 3);
+  const T scale = T(1) / static_cast<T>(nv);
+  double total = 0;
+  for (Index i = 0; i < nv; ++i) {
+    const int k0 = s.ring_offset[static_cast<std::size_t>(i)], k1 = s.ring_offset[static_cast<std::size_t>(i) + 1];
+    Vec3<T> ring = Vec3<T>::Zero();
+    for (int k = k0; k < k1; ++k) ring += row3(X, s.ring_neighbor[static_cast<std::size_t>(k)]);
+    if (k1 > k0) ring /= static_cast<T>(k1 - k0);
+    const Vec3<T> d = row3(X, i) - ring;
+    const T length = d.norm();
+    total += static_cast<double>(length);
+    if (!gradient || !(length > 0)) continue;
+    const Vec3<T> g = (scale / length) * d;
+    row3(*gradient, i) += g;
+    if (k1 == k0) continue;
+    const Vec3<T> share = g / static_cast<T>(k1 - k0);
+    for (int k = k0; k < k1; ++k) row3(*gradient, s.ring_neighbor[static_cast<std::size_t>(k)]) -= share;
+  }
+  return static_cast<T>(total / static_cast<double>(nv));
+}
+
+template <class T>
+Tensor<T> laplacian_norm_loss(const Tensor<T>& V, const MeshStructure& s) {
+  return term_op("laplacian_norm_loss", V, s, [&](const Matrix<T>& X, Matrix<T>* g) { return laplacian_norm_term(X, s, g); });
+}
+
 // L = 1 - 1/#F sum_f <n_f, t_f>  ->  dL/dn_f = -t_f / #F, then through FaceNormal.
 template <class T>
 T normal_term(const Matrix<T>& X, const MeshStructure& s, const Matrix<T>& target_normals, Matrix<T>* gradient) {
@@ -342,6 +399,10 @@ Tensor<T> normal_consistency_loss(const Tensor<T>& V, const MeshStructure& s) {
   template Tensor<T> chamfer_loss(const Tensor<T>&, const Tensor<T>&, ad::IndexSpan, ad::IndexSpan);      \
   template Tensor<T> edge_loss(const Tensor<T>&, const MeshStructure&);                                   \
   template Tensor<T> laplacian_loss(const Tensor<T>&, const MeshStructure&);                              \
+  template Tensor<T> edge_length_loss(const Tensor<T>&, const MeshStructure&);                            \
+  template Tensor<T> laplacian_norm_loss(const Tensor<T>&, const MeshStructure&);                         \
+  template T edge_length_term(const Matrix<T>&, const MeshStructure&, Matrix<T>*);                        \
+  template T laplacian_norm_term(const Matrix<T>&, const MeshStructure&, Matrix<T>*);                     \
   template Tensor<T> normal_loss(const Tensor<T>&, const MeshStructure&, const Matrix<T>&);               \
   template Tensor<T> normal_consistency_loss(const Tensor<T>&, const MeshStructure&);                     \
   template T edge_term(const Matrix<T>&, const MeshStructure&, Matrix<T>*);                               \

@@ -6,7 +6,7 @@
 //   structure  connectivity (MeshStructure), off the tape
 // Each function records ONE tape node (a fused kernel: forward value and a captureless backward,
 // serial loops, so the bits do not depend on the thread count); sums are accumulated in double.
-// The scalar terms of V alone (edge, Laplacian, normal, normal consistency) compute dL/dV with
+// The scalar terms of V alone (edge, edge length, Laplacian, Laplacian norm, normal, normal consistency) compute dL/dV with
 // their value, in one pass, and their backward only scales it.
 // Empty inputs: a mesh always has faces and edges (MeshStructure refuses empty F); a point set
 // may not be empty (chamfer_loss throws ShapeError). ShapeError also for V not
@@ -45,6 +45,16 @@ ad::Tensor<T> edge_loss(const ad::Tensor<T>& V, const MeshStructure& structure);
 template <class T>
 ad::Tensor<T> laplacian_loss(const ad::Tensor<T>& V, const MeshStructure& structure);
 
+// Squared edge length (PyTorch3D's mesh_edge_loss with target length 0): mean over edges of
+// |e|^2. A membrane energy: it pulls every vertex towards its neighbours (shrinks).
+template <class T>
+ad::Tensor<T> edge_length_loss(const ad::Tensor<T>& V, const MeshStructure& structure);
+
+// Unsquared uniform Laplacian (PyTorch3D's mesh_laplacian_smoothing, "uniform"): mean over
+// vertices of |v_i - mean of its one-ring| (the gradient of a zero vector is taken as 0).
+template <class T>
+ad::Tensor<T> laplacian_norm_loss(const ad::Tensor<T>& V, const MeshStructure& structure);
+
 // Normal alignment (eq. 6): mean over faces of 1 - <n_f, n_gt_f>, n_gt_f (#F x 3, unit, off the
 // tape) the normal of the target point nearest to the face centroid.
 template <class T>
@@ -64,6 +74,10 @@ template <class T>
 T edge_term(const ad::Matrix<T>& V, const MeshStructure& structure, ad::Matrix<T>* gradient);
 template <class T>
 T laplacian_term(const ad::Matrix<T>& V, const MeshStructure& structure, ad::Matrix<T>* gradient);
+template <class T>
+T edge_length_term(const ad::Matrix<T>& V, const MeshStructure& structure, ad::Matrix<T>* gradient);
+template <class T>
+T laplacian_norm_term(const ad::Matrix<T>& V, const MeshStructure& structure, ad::Matrix<T>* gradient);
 template <class T>
 T normal_term(const ad::Matrix<T>& V, const MeshStructure& structure, const ad::Matrix<T>& target_normals,
               ad::Matrix<T>* gradient);

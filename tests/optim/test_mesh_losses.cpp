@@ -84,6 +84,26 @@ TEST_CASE("each mesh loss equals its naive loop and is gradient-checked") {
     }
     CHECK(optim::laplacian_loss(V, s).item() == doctest::Approx(loss).epsilon(1e-12));
   }
+  // PyTorch3D's terms, naive: mean squared edge length, mean unsquared Laplacian.
+  {
+    std::set<std::pair<int, int>> edges;
+    for (int f = 0; f < 8; ++f)
+      for (int k = 0; k < 3; ++k) edges.insert({std::min(o.F(f, k), o.F(f, (k + 1) % 3)), std::max(o.F(f, k), o.F(f, (k + 1) % 3))});
+    double length = 0;
+    for (auto [a, b] : edges) length += (o.V.row(a) - o.V.row(b)).squaredNorm() / static_cast<double>(edges.size());
+    CHECK(optim::edge_length_loss(V, s).item() == doctest::Approx(length).epsilon(1e-12));
+    double norm = 0;
+    for (int i = 0; i < 6; ++i) {
+      std::set<int> ring;
+      for (int f = 0; f < 8; ++f)
+        for (int k = 0; k < 3; ++k)
+          if (o.F(f, k) == i) ring.insert(o.F(f, (k + 1) % 3)), ring.insert(o.F(f, (k + 2) % 3));
+      Eigen::RowVector3d m = Eigen::RowVector3d::Zero();
+      for (int j : ring) m += o.V.row(j) / static_cast<double>(ring.size());
+      norm += (o.V.row(i) - m).norm() / 6;
+    }
+    CHECK(optim::laplacian_norm_loss(V, s).item() == doctest::Approx(norm).epsilon(1e-12));
+  }
   // Normal and normal-consistency losses, naive.
   Rng rng(72);
   Md target = random_matrix(8, 3, rng);
@@ -104,6 +124,10 @@ TEST_CASE("each mesh loss equals its naive loop and is gradient-checked") {
   CHECK_GRADIENT([&](ad::Tape<double>&, const std::vector<TensorD>& in) { return optim::laplacian_loss(in[0], s); },
                  {o.V}, loose);
   CHECK_GRADIENT([&](ad::Tape<double>&, const std::vector<TensorD>& in) { return optim::normal_loss(in[0], s, target); },
+                 {o.V}, loose);
+  CHECK_GRADIENT([&](ad::Tape<double>&, const std::vector<TensorD>& in) { return optim::edge_length_loss(in[0], s); },
+                 {o.V}, loose);
+  CHECK_GRADIENT([&](ad::Tape<double>&, const std::vector<TensorD>& in) { return optim::laplacian_norm_loss(in[0], s); },
                  {o.V}, loose);
   CHECK_GRADIENT(
       [&](ad::Tape<double>&, const std::vector<TensorD>& in) { return optim::normal_consistency_loss(in[0], s); },
@@ -287,6 +311,10 @@ TEST_CASE("the scalar terms off the tape, recorded with record_term, are the tap
        [&](const Md& V, Md* g) { return optim::edge_term(V, s, g); });
   both("laplacian_loss", [&](const TensorD& V) { return optim::laplacian_loss(V, s); },
        [&](const Md& V, Md* g) { return optim::laplacian_term(V, s, g); });
+  both("edge_length_loss", [&](const TensorD& V) { return optim::edge_length_loss(V, s); },
+       [&](const Md& V, Md* g) { return optim::edge_length_term(V, s, g); });
+  both("laplacian_norm_loss", [&](const TensorD& V) { return optim::laplacian_norm_loss(V, s); },
+       [&](const Md& V, Md* g) { return optim::laplacian_norm_term(V, s, g); });
   both("normal_loss", [&](const TensorD& V) { return optim::normal_loss(V, s, target); },
        [&](const Md& V, Md* g) { return optim::normal_term(V, s, target, g); });
   both("normal_consistency_loss", [&](const TensorD& V) { return optim::normal_consistency_loss(V, s); },

@@ -107,3 +107,29 @@ TEST_CASE("objective: the terms drop from the cold start to the fitted shape; ba
   CHECK_THROWS_AS(optim::evaluate_objective(tape.leaf(V), c.structure, *c.target, none, rng), InputError);
   CHECK_THROWS_AS(optim::Target(ad::Matrix<float>(0, 3), ad::Matrix<float>(0, 3)), InputError);
 }
+
+TEST_CASE("objective: vertices that are not tape leaves (a network's output) give the leaf's terms and gradients") {
+  const Case c;
+  geo::MatX3d near = c.sphere.V;
+  near.col(0) *= 0.6;
+  near.col(2) *= 0.8;
+  optim::ObjectiveOptions options;
+  options.weights.normal_consistency = 0.5;
+  options.weights.edge_length = 0.3;
+  options.weights.laplacian_norm = 0.2;
+  auto run = [&](bool leaf) {
+    ad::Parameter<float> P("p", near.cast<float>());
+    ad::Tape<float> tape;
+    Rng rng(9);
+    // Stage 2: V = f(weights); here V = P * 1 + 0, two ops on the tape above the leaf.
+    const ad::Tensor<float> V = leaf ? tape.leaf(P) : ad::add(ad::mul(tape.leaf(P), 1.0f), 0.0f);
+    const optim::ObjectiveTerms t = optim::evaluate_objective(V, c.structure, *c.target, options, rng);
+    tape.backward(t.total);
+    return Evaluation{{t.total.item(), t.chamfer.item(), t.edge.item(), t.laplacian.item(), t.normal.item(),
+                       t.normal_consistency.item(), t.edge_length.item(), t.laplacian_norm.item()},
+                      P.grad};
+  };
+  const Evaluation leaf = run(true), inner = run(false);
+  CHECK(same_bytes(leaf, inner));
+  CHECK(leaf.grad.norm() > 0);
+}
