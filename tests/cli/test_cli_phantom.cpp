@@ -111,7 +111,7 @@ TEST_CASE("pelvimesh rasterize --sagittal-mri: a phantom bladder keeps its volum
   CHECK(run_cli("rasterize " + stl + " --sagittal-mri --slice-phase 0.5 --force -o " + mask.string()).exit_code == 0);
   const pm::geo::LabelMap H = pm::geo::read_label_map(mask.string());
   CHECK(H.voxel_to_world(0, 3) == doctest::Approx(L.voxel_to_world(0, 3) - 2.5).epsilon(1e-6));
-  CHECK(count_label(H, 1) * H.voxel_volume() / 1000.0 == doctest::Approx(73.45).epsilon(0.01));
+  CHECK(count_label(H, 1) * H.voxel_volume() / 1000.0 == doctest::Approx(mesh_ml).epsilon(0.01));
   CHECK(run_cli("rasterize " + stl + " --sagittal-mri --slice-phase 1 --force -o " + mask.string()).exit_code == 2);
   // Usage errors: no grid, two grids, bad labels; a missing mesh is a failed run.
   CHECK(run_cli("rasterize " + stl + " -o " + mask.string()).exit_code == 2);
