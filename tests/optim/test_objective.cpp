@@ -117,7 +117,7 @@ namespace {
 // The objective recomputed naively in double, straight from its definition (../shared/METHOD.md
 // §4): brute-force nearest neighbours, edges and one-rings from F with std::set.
 struct NaiveTerms {
-  double chamfer = 0, edge = 0, laplacian = 0, normal = 0, consistency = 0;
+  double chamfer = 0, edge = 0, laplacian = 0, normal = 0, consistency = 0, edge_length = 0, laplacian_norm = 0;
 };
 
 int nearest(const geo::MatX3d& Q, const Eigen::RowVector3d& x) {
@@ -150,6 +150,7 @@ NaiveTerms naive_terms(const geo::MatX3d& V, const geo::MatX3i& F, const geo::Ma
   for (const auto& [e, faces] : edge_faces) mean_length += (V.row(e.first) - V.row(e.second)).norm() / edge_faces.size();
   for (const auto& [e, faces] : edge_faces) {
     t.edge += std::pow((V.row(e.first) - V.row(e.second)).norm() - mean_length, 2) / edge_faces.size();
+    t.edge_length += (V.row(e.first) - V.row(e.second)).squaredNorm() / edge_faces.size();
     REQUIRE(faces.size() == 2);  // closed mesh: every edge interior
     t.consistency += (1 - unit_normal(V, F, faces[0]).dot(unit_normal(V, F, faces[1]))) / edge_faces.size();
   }
@@ -157,6 +158,7 @@ NaiveTerms naive_terms(const geo::MatX3d& V, const geo::MatX3i& F, const geo::Ma
     Eigen::RowVector3d mean = Eigen::RowVector3d::Zero();
     for (int j : ring[static_cast<std::size_t>(i)]) mean += V.row(j) / ring[static_cast<std::size_t>(i)].size();
     t.laplacian += (V.row(i) - mean).squaredNorm() / V.rows();
+    t.laplacian_norm += (V.row(i) - mean).norm() / V.rows();
   }
   // Normal: each face's normal against that of the target point nearest to its centroid.
   for (Eigen::Index f = 0; f < F.rows(); ++f) {
@@ -193,7 +195,8 @@ TEST_CASE("objective: each term and the total equal a naive recomputation (weigh
 
   optim::ObjectiveOptions options;
   options.mesh_samples = 0;  // the vertices are the mesh's points: no sampling to reproduce
-  options.weights = {1.3, 0.7, 2.0, 0.05, 0.3};
+  options.weights = {.chamfer = 1.3, .edge = 0.7, .laplacian = 2.0, .normal = 0.05, .normal_consistency = 0.3,
+                     .edge_length = 0.4, .laplacian_norm = 0.6};
   ad::Parameter<float> P("v", V.cast<float>());
   ad::Tape<float> tape;
   Rng unused(1);
@@ -203,12 +206,17 @@ TEST_CASE("objective: each term and the total equal a naive recomputation (weigh
   CHECK(t.laplacian.item() == doctest::Approx(naive.laplacian).epsilon(1e-5));
   CHECK(t.normal.item() == doctest::Approx(naive.normal).epsilon(1e-5));
   CHECK(t.normal_consistency.item() == doctest::Approx(naive.consistency).epsilon(1e-4));
+  CHECK(t.edge_length.item() == doctest::Approx(naive.edge_length).epsilon(1e-5));
+  CHECK(t.laplacian_norm.item() == doctest::Approx(naive.laplacian_norm).epsilon(1e-5));
+  CHECK_FALSE(t.exclusion.valid());  // no exclusion fields in the target
   const optim::ObjectiveWeights& w = options.weights;
   const double weighted = w.chamfer * t.chamfer.item() + w.edge * t.edge.item() + w.laplacian * t.laplacian.item() +
-                          w.normal * t.normal.item() + w.normal_consistency * t.normal_consistency.item();
+                          w.normal * t.normal.item() + w.normal_consistency * t.normal_consistency.item() +
+                          w.edge_length * t.edge_length.item() + w.laplacian_norm * t.laplacian_norm.item();
   CHECK(t.total.item() == doctest::Approx(weighted).epsilon(1e-6));
   CHECK(t.total.item() == doctest::Approx(w.chamfer * naive.chamfer + w.edge * naive.edge + w.laplacian * naive.laplacian +
-                                          w.normal * naive.normal + w.normal_consistency * naive.consistency)
+                                          w.normal * naive.normal + w.normal_consistency * naive.consistency +
+                                          w.edge_length * naive.edge_length + w.laplacian_norm * naive.laplacian_norm)
                               .epsilon(1e-5));
   // A term with weight 0 is left out of the total (and not computed).
   options.weights.normal_consistency = 0;
@@ -216,4 +224,30 @@ TEST_CASE("objective: each term and the total equal a naive recomputation (weigh
   const optim::ObjectiveTerms without = optim::evaluate_objective(tape2.leaf(P), structure, target, options, unused);
   CHECK_FALSE(without.normal_consistency.valid());
   CHECK(without.total.item() == doctest::Approx(t.total.item() - 0.3 * t.normal_consistency.item()).epsilon(1e-6));
+}
+
+TEST_CASE("objective: vertices that are not tape leaves (a network's output) give the leaf's terms and gradients") {
+  const Case c;
+  geo::MatX3d near = c.sphere.V;
+  near.col(0) *= 0.6;
+  near.col(2) *= 0.8;
+  optim::ObjectiveOptions options;
+  options.weights.normal_consistency = 0.5;
+  options.weights.edge_length = 0.3;
+  options.weights.laplacian_norm = 0.2;
+  auto run = [&](bool leaf) {
+    ad::Parameter<float> P("p", near.cast<float>());
+    ad::Tape<float> tape;
+    Rng rng(9);
+    // Stage 2: V = f(weights); here V = P * 1 + 0, two ops on the tape above the leaf.
+    const ad::Tensor<float> V = leaf ? tape.leaf(P) : ad::add(ad::mul(tape.leaf(P), 1.0f), 0.0f);
+    const optim::ObjectiveTerms t = optim::evaluate_objective(V, c.structure, *c.target, options, rng);
+    tape.backward(t.total);
+    return Evaluation{{t.total.item(), t.chamfer.item(), t.edge.item(), t.laplacian.item(), t.normal.item(),
+                       t.normal_consistency.item(), t.edge_length.item(), t.laplacian_norm.item()},
+                      P.grad};
+  };
+  const Evaluation leaf = run(true), inner = run(false);
+  CHECK(same_bytes(leaf, inner));
+  CHECK(leaf.grad.norm() > 0);
 }
