@@ -6,6 +6,10 @@
 #include "recon/demo.h"
 #include "recon/initial_surface.h"
 #include "tests/support/sagittal.h"
+#include "nn/model/template_hierarchy.h"
+#include "recon/hot_start.h"
+
+#include <filesystem>
 
 using namespace pm;
 
@@ -55,4 +59,42 @@ TEST_CASE("demo_organ: every method in order, FE-ready, near the true surface, t
   CHECK(blind[3].mesh.V == rows[3].mesh.V);  // same seed, same fit
   CHECK_THROWS_WITH_AS(recon::demo_organ(labels, {7}, "ellipsoid.nii.gz", nullptr, options),
                        doctest::Contains("ellipsoid.nii.gz"), InputError);
+}
+
+TEST_CASE("demo_patient: the per-organ rows, then the hybrid row of the patient's reconstruction") {
+  geo::Mesh truth = geo::icosphere(5);
+  truth.V.col(0) *= 30;
+  truth.V.col(1) *= 20;
+  truth.V.col(2) *= 15;
+  const geo::Mask mask = test::sagittal_mask(truth, 5.0, 1.0, 6.0, 1);
+  geo::LabelMap labels(mask.dims, mask.voxel_to_world);
+  for (std::size_t i = 0; i < mask.data.size(); ++i) labels.data[i] = mask.data[i] ? 2 : 0;
+  nn::ModelConfig c;
+  c.point_width = c.template_width = 8;
+  c.unet_widths = {8, 12, 16};
+  nn::Model<float> net(c, nn::icosphere_template(3, 3), 2);
+  recon::TrainedModelInfo info;
+  info.organs = {"bladder", "uterus", "rectum"};
+  info.base = recon::HotStartBase::ellipsoid;
+  info.points = 400;
+  info.template_level = 3;
+  const std::string path = (std::filesystem::temp_directory_path() / "pelvimesh_test_demo_patient.pmw").string();
+  recon::save_trained_model(path, net, info);
+  recon::TrainedModel model = recon::load_trained_model(path);
+
+  recon::DemoOptions options;
+  options.fit.iterations = 200;
+  options.fit.template_level = 3;
+  options.distance_samples = 4000;
+  const recon::DemoPatient p = recon::demo_patient(labels, {{"uterus", 2}}, model, {truth}, "ellipsoid", options);
+  REQUIRE(p.organs.size() == 1);
+  const auto& rows = p.organs[0].rows;
+  REQUIRE(rows.size() == recon::kDemoMethods.size() + 1);
+  CHECK(rows.back().method == recon::DemoMethod::hybrid);
+  CHECK(rows.back().iterations == options.hybrid.refine.iterations);
+  CHECK(rows.back().mesh.V == p.hybrid.organs[0].fit.mesh.V);
+  CHECK(rows.back().facts.report.fe_ready());
+  REQUIRE(rows.back().to_truth.has_value());
+  CHECK(rows.back().to_truth->mean_symmetric < rows[0].to_truth->mean_symmetric);
+  CHECK_THROWS_AS(recon::demo_patient(labels, {{"uterus", 2}}, model, {truth, truth}, "ellipsoid", options), InputError);
 }
