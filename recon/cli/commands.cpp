@@ -9,6 +9,7 @@ int run_tetra(int argc, char** argv);
 int run_demo(int argc, char** argv);
 int run_phantom(int argc, char** argv);
 int run_rasterize(int argc, char** argv);
+int run_train(int argc, char** argv);
 
 const std::vector<Command>& commands() {
   static const std::vector<Command> list = {
@@ -17,6 +18,7 @@ const std::vector<Command>& commands() {
       {"phantom", "generate a synthetic pelvic MRI cohort: label maps, true surfaces, split", run_phantom},
       {"rasterize", "turn closed meshes into an MRI-like label map (partial volume)", run_rasterize},
       {"fit", "cold-start reconstruction: deform a sphere template onto each organ", run_fit},
+      {"train", "pseudo-labels and two-stage training of the hot-start network", run_train},
       {"tetra", "fill closed organ surfaces with tetrahedra (Gmsh) and report element quality", run_tetra},
       {"demo", "run the main job on the bundled sample", run_demo},
   };

@@ -24,6 +24,7 @@
 #include "geometry/image.h"
 #include "recon/fit.h"
 #include "recon/initial_surface.h"
+#include "recon/organ_input.h"
 #include "recon/train/training_set.h"
 
 namespace pm::recon::train {
@@ -32,7 +33,7 @@ inline constexpr const char* kPseudoLabelCode = "pelvimesh-pseudo-label/1";
 
 struct PseudoLabelOptions {
   FitOptions fit;  // FitOptions{}: the fit's defaults
-  InitialSurfaceOptions surface;  // set to default_organ_surface() by the trainer
+  InitialSurfaceOptions surface = default_organ_surface();  // the network input's (organ_input.h)
   std::string cache_dir;          // empty: no cache (fit every time)
 };
 

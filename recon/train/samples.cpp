@@ -39,9 +39,11 @@ Sample make_sample(const OrganInput& input, const geo::MatX3d& label_world, cons
 }  // namespace
 
 PreparedSet prepare_samples(const TrainingSet& set, const std::vector<int>& cases, const std::vector<int>& slots,
-                            const geo::MatX3d& sphere, const geo::MatX3i& faces, const SampleOptions& options,
+                            const geo::MatX3d& sphere, const geo::MatX3i& faces, const SampleOptions& sample_options,
                             const PrepareProgress& progress) {
   PELVIMESH_ASSERT(slots.size() == cases.size());
+  SampleOptions options = sample_options;
+  options.pseudo.surface = options.input.surface;  // the pseudo-label is fitted to the input's surface
   const auto t0 = std::chrono::steady_clock::now();
   if (!options.pseudo.cache_dir.empty()) std::filesystem::create_directories(options.pseudo.cache_dir);
   const std::string fingerprint = fit_fingerprint(options.pseudo);

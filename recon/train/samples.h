@@ -35,7 +35,8 @@ namespace pm::recon::train {
 
 struct SampleOptions {
   OrganInputOptions input;            // points per organ, initial surface, seed of variant 0
-  PseudoLabelOptions pseudo;          // the fit (pseudo-labels and stage-2 targets), cache
+  PseudoLabelOptions pseudo;          // the fit (pseudo-labels and stage-2 targets), cache; its
+                                      // surface is replaced by input.surface
   HotStartBase base = HotStartBase::ellipsoid;
   int k = 16, cells_per_axis = 8;     // the model's graph (nn::ModelConfig)
   AugmentOptions augment;

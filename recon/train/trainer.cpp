@@ -132,6 +132,28 @@ Supervision parse_supervision(const std::string& text) {
   throw InputError("supervision: expected full, semi or two-stage, got '" + text + "'");
 }
 
+TrainOptions quick_options() {
+  TrainOptions o;
+  o.model.k = 8;
+  o.model.cells_per_axis = 4;
+  o.model.point_width = o.model.template_width = 8;
+  o.model.unet_widths = {8, 12, 16};
+  o.template_level = 3;
+  o.samples.input.points = 256;
+  o.samples.pseudo.fit.iterations = 60;
+  o.samples.pseudo.fit.target_points = 1000;
+  o.samples.pseudo.fit.objective.mesh_samples = 1000;
+  o.samples.pseudo.fit.polish_iterations = 10;
+  o.samples.augment.variants = 1;
+  o.samples.augment.supersample = 1;
+  o.objective.mesh_samples = 1000;
+  o.epochs_stage1 = 2;
+  o.epochs_stage2 = 2;
+  o.batch = 4;
+  o.val_distance_samples = 500;
+  return o;
+}
+
 TrainResult train(const TrainingSet& set, const TrainOptions& o) {
   validate_options(o);
   TrainResult result;

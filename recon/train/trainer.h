@@ -77,6 +77,10 @@ struct TrainResult {
   double prepare_seconds = 0, train_seconds = 0;
 };
 
+// The tiny recipe of `pelvimesh train --quick` (seconds on a few subjects, for tests): 256
+// points, widths 8, icosphere level 3, 60-iteration pseudo-labels, 2 + 2 epochs, 1 variant.
+TrainOptions quick_options();
+
 // Throws InputError on a bad recipe or a set without training cases, what prepare_samples
 // throws, and FileError for a checkpoint of another run.
 TrainResult train(const TrainingSet& set, const TrainOptions& options);
