@@ -144,17 +144,22 @@ std::string pseudo_label_key(const geo::LabelMap& labels, int label, const Pseud
   return h.hex();
 }
 
+std::optional<PseudoLabel> cached_pseudo_label(const std::string& key, const PseudoLabelOptions& options, int* refitted) {
+  if (options.cache_dir.empty()) return std::nullopt;
+  const std::string path = cache_path(options, key);
+  if (!fs::exists(path)) return std::nullopt;
+  try {
+    return read_cached(path, key, 10 * (1 << (2 * options.fit.template_level)) + 2);
+  } catch (const FileError&) {
+    if (refitted) ++*refitted;  // damaged or stale: fit again and replace it
+    return std::nullopt;
+  }
+}
+
 PseudoLabel pseudo_label(const InitialSurface& initial, const std::string& key, const std::string& id,
                          const PseudoLabelOptions& options, int* refitted) {
-  const int vertices = 10 * (1 << (2 * options.fit.template_level)) + 2;
+  if (std::optional<PseudoLabel> cached = cached_pseudo_label(key, options, refitted)) return std::move(*cached);
   const std::string path = options.cache_dir.empty() ? std::string() : cache_path(options, key);
-  if (!path.empty() && fs::exists(path)) {
-    try {
-      return read_cached(path, key, vertices);
-    } catch (const FileError&) {
-      if (refitted) ++*refitted;  // damaged or stale: fit again and replace it
-    }
-  }
   FitOptions fit_options = options.fit;
   fit_options.log_every = 0;
   const FitResult fit = fit_template(initial.mesh, fit_options, &initial.mask);

@@ -18,6 +18,7 @@
 #pragma once
 
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -53,6 +54,11 @@ std::string fit_fingerprint(const PseudoLabelOptions& options);
 
 std::string pseudo_label_key(const geo::LabelMap& labels, int label, const PseudoLabelOptions& options,
                              const std::string& fingerprint);
+
+// The cached pseudo-label of `key` when the cache holds a sound one (a damaged or stale file
+// counts in `refitted`, may be null, and gives nothing).
+std::optional<PseudoLabel> cached_pseudo_label(const std::string& key, const PseudoLabelOptions& options,
+                                               int* refitted = nullptr);
 
 // The cached pseudo-label of `key`, or the fit of `initial` stored under it. `id` names the case
 // in the cache's metadata. `refitted` (may be null) is incremented when a damaged file is replaced.

@@ -13,6 +13,10 @@
 // (recon::make_fit_target of the variant's initial surface with the fit's options and
 // Rng(fit.seed): for variant 0 the very target its pseudo-label was fitted to).
 // Per case it also keeps the world surfaces validation compares with (truth, pseudo-label).
+// Cache: with a cache folder the samples of a case are stored in DIR/samples/<key>.pms (key: the
+// pseudo-label's key and every option a sample depends on, kSampleCode) and read back bit for
+// bit, so a second run skips the initial surfaces and re-rasterisations. Bump kSampleCode when
+// the making of samples changes (organ input, augmentation, rasterisation, the fit target).
 // Parallel over label maps (pm::parallel_for), each case's work in order: the same samples
 // whatever the thread count. A variant whose re-rasterisation cannot be reconstructed (outside
 // the field of view, empty mask) is skipped and counted.
@@ -32,6 +36,8 @@
 #include "recon/train/training_set.h"
 
 namespace pm::recon::train {
+
+inline constexpr const char* kSampleCode = "pelvimesh-training-sample/1";
 
 struct SampleOptions {
   OrganInputOptions input;            // points per organ, initial surface, seed of variant 0
@@ -56,7 +62,7 @@ struct Sample {
 };
 
 struct CaseSurfaces {
-  geo::Mesh truth;   // world mm; empty when unknown
+  geo::Mesh truth;   // world mm; empty when unknown (and for a training case whose samples were cached)
   geo::Mesh pseudo;  // the pseudo-label, world mm
   PseudoLabel label;
 };
@@ -65,8 +71,9 @@ struct PreparedSet {
   std::vector<Sample> samples;        // case order, variants in order
   std::vector<CaseSurfaces> cases;    // one per requested case, in request order
   std::vector<int> case_of_request;   // the TrainingSet index of each requested case
-  int pseudo_fitted = 0, pseudo_cached = 0, pseudo_refitted = 0;
+  int pseudo_fitted = 0, pseudo_cached = 0, pseudo_refitted = 0;  // pseudo-labels
   int variants_skipped = 0;
+  int samples_cached = 0;  // cases whose samples were read from the cache
   double seconds = 0;
 };
 

@@ -82,12 +82,27 @@ TEST_CASE("samples: variant 0 is the batch inference makes for the same mask; th
   CHECK(sum / augmented.label.rows() < 0.05);
   // Deterministic: the same samples again (from the cache).
   const train::PreparedSet again = train::prepare_samples(set, {0, 1, 2}, {0, 1, 0}, sphere.V, sphere.F, options);
+  CHECK(p.samples_cached == 0);
   CHECK(again.pseudo_cached == 3);
+  CHECK(again.samples_cached == 3);
   REQUIRE(again.samples.size() == p.samples.size());
   for (std::size_t i = 0; i < p.samples.size(); ++i) {
+    CHECK(again.samples[i].variant == p.samples[i].variant);
     CHECK(again.samples[i].batch.points == p.samples[i].batch.points);
+    CHECK(again.samples[i].batch.normals == p.samples[i].batch.normals);
     CHECK(again.samples[i].label == p.samples[i].label);
+    CHECK(again.samples[i].base == p.samples[i].base);
+    CHECK(again.samples[i].target->points == p.samples[i].target->points);
+    CHECK(again.samples[i].target->normals == p.samples[i].target->normals);
+    CHECK(again.samples[i].frame.center == p.samples[i].frame.center);
   }
+  // Without a cache folder nothing is stored and the samples are the same.
+  train::SampleOptions uncached = options;
+  uncached.pseudo.cache_dir.clear();
+  const train::PreparedSet fresh = train::prepare_samples(set, {0, 1, 2}, {0, 1, 0}, sphere.V, sphere.F, uncached);
+  CHECK(fresh.pseudo_fitted == 3);
+  REQUIRE(fresh.samples.size() == p.samples.size());
+  CHECK(fresh.samples[4].label == p.samples[4].label);
 }
 
 TEST_CASE("augmentation: a small rotation and scaling about the centroid, a tilted phase-shifted re-rasterisation") {
