@@ -64,9 +64,10 @@ Sample make_sample(const SampleData& d, const geo::MatX3d& sphere, const SampleO
   return s;
 }
 
-// The key of a case's samples: its pseudo-label's key (mask, label, fit, fit code) and everything
-// else a sample depends on.
-std::string sample_key(const std::string& pseudo_key, const std::string& id, bool augmented, const SampleOptions& o) {
+// The key of a case's variant: variant 0 from its pseudo-label's key (mask, label, fit, fit
+// code) and the input options; variant v >= 1 from variant 0's key, the case's stream and the
+// augmentation options (not their count: variant v is the same for any count >= v).
+std::string variant_key(const std::string& pseudo_key, const std::string& id, int v, const SampleOptions& o) {
   Hash64 h;
   h.add(kSampleCode);
   h.add(pseudo_key);
@@ -74,85 +75,84 @@ std::string sample_key(const std::string& pseudo_key, const std::string& id, boo
   h.add(static_cast<std::uint64_t>(o.input.seed));
   h.add(o.pseudo.fit.target_points);
   h.add(static_cast<std::uint64_t>(o.pseudo.fit.seed));
-  h.add(static_cast<int>(augmented));
-  if (augmented) {
-    h.add(id);  // the augmentation stream
-    h.add(static_cast<std::uint64_t>(o.seed));
-    const AugmentOptions& a = o.augment;
-    h.add(a.variants);
-    for (double x : {a.max_rotation_deg, a.max_scaling, a.max_tilt_deg, a.mri.fov_mm, a.mri.slice_spacing_mm}) h.add(x);
-    h.add(a.mri.matrix_i);
-    h.add(a.mri.matrix_j);
-    h.add(a.mri.margin_slices);
-    h.add(a.supersample);
-  }
+  if (v == 0) return h.hex();
+  h.add(id);
+  h.add(v);
+  h.add(static_cast<std::uint64_t>(o.seed));
+  const AugmentOptions& a = o.augment;
+  for (double x : {a.max_rotation_deg, a.max_scaling, a.max_tilt_deg, a.mri.fov_mm, a.mri.slice_spacing_mm}) h.add(x);
+  h.add(a.mri.matrix_i);
+  h.add(a.mri.matrix_j);
+  h.add(a.mri.margin_slices);
+  h.add(a.supersample);
   return h.hex();
 }
 
-std::string sample_path(const SampleOptions& o, const std::string& key) {
+std::string variant_path(const SampleOptions& o, const std::string& key) {
   return (fs::path(o.pseudo.cache_dir) / "samples" / (key + ".pms")).string();
 }
 
-void store_samples(const std::string& path, const std::vector<SampleData>& data, int skipped) {
+// A variant in the cache: its data, or the fact that it could not be made (skipped).
+struct CachedVariant {
+  bool found = false, skipped = false;
+  SampleData data;
+};
+
+void store_variant(const std::string& path, const SampleData* d) {
   std::vector<ad::Parameter<double>> tensors;
   Json meta = Json::object();
   meta["format"] = kSampleCode;
-  meta["skipped"] = skipped;
-  Json variants = Json::array();
-  for (const SampleData& d : data) {
-    const std::string v = "v" + std::to_string(d.variant) + "/";
-    tensors.emplace_back(v + "points", d.points);
-    tensors.emplace_back(v + "normals", d.normals);
-    tensors.emplace_back(v + "label", d.label);
-    tensors.emplace_back(v + "target_points", d.target_points.cast<double>());
-    tensors.emplace_back(v + "target_normals", d.target_normals.cast<double>());
-    Json j = Json::object();
-    j["variant"] = d.variant;
-    j["center"] = Json::array({d.frame.center.x(), d.frame.center.y(), d.frame.center.z()});
-    j["scale"] = d.frame.scale;
-    variants.push_back(j);
+  meta["skipped"] = d == nullptr;
+  if (d) {
+    meta["variant"] = d->variant;
+    meta["center"] = Json::array({d->frame.center.x(), d->frame.center.y(), d->frame.center.z()});
+    meta["scale"] = d->frame.scale;
+    tensors.emplace_back("points", d->points);
+    tensors.emplace_back("normals", d->normals);
+    tensors.emplace_back("label", d->label);
+    tensors.emplace_back("target_points", d->target_points.cast<double>());
+    tensors.emplace_back("target_normals", d->target_normals.cast<double>());
   }
-  meta["variants"] = variants;
   std::vector<const ad::Parameter<double>*> views;
   for (const auto& t : tensors) views.push_back(&t);
   fs::create_directories(fs::path(path).parent_path());
   ad::save_parameters<double>(path, views, meta.dump());
 }
 
-// The cached samples of a case, or nothing when absent or unreadable (then they are remade).
-std::optional<std::vector<SampleData>> load_samples(const std::string& path, int* skipped) {
-  if (!fs::exists(path)) return std::nullopt;
+// Absent or unreadable: not found (then it is made again and replaced).
+CachedVariant load_variant(const std::string& path) {
+  CachedVariant out;
+  if (!fs::exists(path)) return out;
   try {
     const ad::ParameterFile file = ad::read_parameter_file(path);
-    std::map<std::string, const ad::NamedTensor*> by_name;
-    for (const auto& t : file.tensors) by_name[t.name] = &t;
     const Json meta = Json::parse(file.metadata, path);
-    if (meta.at("format").as_string() != kSampleCode) return std::nullopt;
-    std::vector<SampleData> out;
-    for (const Json& j : meta.at("variants").elements()) {
-      SampleData d;
-      d.variant = static_cast<int>(j.at("variant").as_int());
-      const auto& c = j.at("center").elements();
-      if (c.size() != 3) return std::nullopt;
-      d.frame.center = Eigen::RowVector3d(c[0].as_number(), c[1].as_number(), c[2].as_number());
-      d.frame.scale = j.at("scale").as_number();
-      const std::string v = "v" + std::to_string(d.variant) + "/";
-      auto get = [&](const std::string& name) -> const ad::Matrix<double>& {
-        const auto it = by_name.find(v + name);
-        if (it == by_name.end() || it->second->value.cols() != 3) throw FileError(path, "no tensor " + v + name);
-        return it->second->value;
-      };
-      d.points = get("points");
-      d.normals = get("normals");
-      d.label = get("label");
-      d.target_points = get("target_points").cast<float>();
-      d.target_normals = get("target_normals").cast<float>();
-      out.push_back(std::move(d));
+    if (meta.at("format").as_string() != kSampleCode) return out;
+    if (meta.at("skipped").as_bool()) {
+      out.found = out.skipped = true;
+      return out;
     }
-    *skipped = static_cast<int>(meta.at("skipped").as_int());
+    SampleData& d = out.data;
+    d.variant = static_cast<int>(meta.at("variant").as_int());
+    const auto& c = meta.at("center").elements();
+    if (c.size() != 3) return out;
+    d.frame.center = Eigen::RowVector3d(c[0].as_number(), c[1].as_number(), c[2].as_number());
+    d.frame.scale = meta.at("scale").as_number();
+    std::map<std::string, const ad::Matrix<double>*> by_name;
+    for (const auto& t : file.tensors) by_name[t.name] = &t.value;
+    auto get = [&](const std::string& name) -> const ad::Matrix<double>& {
+      const auto it = by_name.find(name);
+      if (it == by_name.end() || it->second->cols() != 3) throw FileError(path, "no tensor " + name);
+      return *it->second;
+    };
+    d.points = get("points");
+    d.normals = get("normals");
+    d.label = get("label");
+    d.target_points = get("target_points").cast<float>();
+    d.target_normals = get("target_normals").cast<float>();
+    out.found = true;
     return out;
   } catch (const InputError&) {
-    return std::nullopt;
+    return CachedVariant{};
   }
 }
 
@@ -194,47 +194,64 @@ PreparedSet prepare_samples(const TrainingSet& set, const std::vector<int>& case
         const std::string key = pseudo_label_key(labels, c.label, options.pseudo, fingerprint);
         const int variants = c.split == Split::train ? options.augment.variants : 0;
         const bool cache = !options.pseudo.cache_dir.empty();
-        const std::string path = cache ? sample_path(options, sample_key(key, c.id, variants > 0, options)) : "";
-        int skipped_here = 0;
+        std::vector<std::string> paths;
+        std::vector<CachedVariant> cached(static_cast<std::size_t>(variants) + 1);
         std::optional<PseudoLabel> label = cached_pseudo_label(key, options.pseudo, &refits);
-        std::optional<std::vector<SampleData>> data;
-        if (label && cache) data = load_samples(path, &skipped_here);
-        if (data) ++cached_samples[static_cast<std::size_t>(g)];
-        if (!c.truth.empty() && (!data || c.split != Split::train)) surfaces.truth = geo::read_mesh(c.truth);
-        if (!data) {  // make them (and the pseudo-label when it is not cached)
-          const OrganInput input = make_organ_input(labels, c.label, c.mask, options.input);
-          if (!label) label = pseudo_label(input.initial, key, c.id, options.pseudo, &refits);
-          PELVIMESH_ASSERT(label->frame.center == input.frame.center && label->frame.scale == input.frame.scale);
-          const geo::MatX3d pseudo_world = label->frame.to_world(label->canonical);
-          data.emplace();
-          data->push_back(sample_data(input, pseudo_world, 0, options));
-          if (variants > 0) {
-            const geo::Mesh pseudo_mesh{pseudo_world, faces};
-            const geo::Mesh& source = surfaces.truth.F.rows() > 0 ? surfaces.truth : pseudo_mesh;
-            Rng stream = Rng(options.seed).split(case_stream(c.id));
-            const Eigen::Vector3d centre = source.V.colwise().mean().transpose();
-            for (int v = 1; v <= variants; ++v) {
-              Rng rng = stream.split(static_cast<std::uint64_t>(v));
-              const Augmentation a = draw_augmentation(centre, options.augment, rng);
-              const geo::Mesh moved{augmented_vertices(a, source.V), source.F};
-              try {
-                const geo::LabelMap augmented = augmented_label_map(moved, options.augment, rng);
-                OrganInputOptions io = options.input;
-                io.seed = options.input.seed + static_cast<std::uint64_t>(v);
-                const OrganInput in = make_organ_input(augmented, 1, c.id + " (augmented)", io);
-                data->push_back(sample_data(in, augmented_vertices(a, pseudo_world), v, options));
-              } catch (const InputError&) {
-                ++skipped_here;
-              }
+        bool all_cached = cache && label.has_value();
+        for (int v = 0; v <= variants && cache; ++v) {
+          paths.push_back(variant_path(options, variant_key(key, c.id, v, options)));
+          if (all_cached) cached[static_cast<std::size_t>(v)] = load_variant(paths.back());
+          all_cached = all_cached && cached[static_cast<std::size_t>(v)].found;
+        }
+        if (all_cached) ++cached_samples[static_cast<std::size_t>(g)];
+        if (!c.truth.empty() && (!all_cached || c.split != Split::train)) surfaces.truth = geo::read_mesh(c.truth);
+        std::optional<OrganInput> input;
+        if (!label || !cached[0].found) input = make_organ_input(labels, c.label, c.mask, options.input);
+        if (!label) label = pseudo_label(input->initial, key, c.id, options.pseudo, &refits);
+        const geo::MatX3d pseudo_world = label->frame.to_world(label->canonical);
+        std::vector<SampleData> data;
+        int skipped_here = 0;
+        if (cached[0].found) {
+          data.push_back(std::move(cached[0].data));
+        } else {
+          PELVIMESH_ASSERT(label->frame.center == input->frame.center && label->frame.scale == input->frame.scale);
+          data.push_back(sample_data(*input, pseudo_world, 0, options));
+          if (cache) store_variant(paths[0], &data.back());
+        }
+        input.reset();
+        if (variants > 0) {
+          const geo::Mesh pseudo_mesh{pseudo_world, faces};
+          const geo::Mesh& source = surfaces.truth.F.rows() > 0 ? surfaces.truth : pseudo_mesh;
+          Rng stream = Rng(options.seed).split(case_stream(c.id));
+          for (int v = 1; v <= variants; ++v) {
+            Rng rng = stream.split(static_cast<std::uint64_t>(v));  // drawn whether cached or not
+            CachedVariant& cv = cached[static_cast<std::size_t>(v)];
+            if (!cv.found && cache) cv = load_variant(paths[static_cast<std::size_t>(v)]);
+            if (cv.found) {
+              if (cv.skipped) ++skipped_here;
+              else data.push_back(std::move(cv.data));
+              continue;
+            }
+            const Augmentation a = draw_augmentation(source.V.colwise().mean().transpose(), options.augment, rng);
+            const geo::Mesh moved{augmented_vertices(a, source.V), source.F};
+            try {
+              const geo::LabelMap augmented = augmented_label_map(moved, options.augment, rng);
+              OrganInputOptions io = options.input;
+              io.seed = options.input.seed + static_cast<std::uint64_t>(v);
+              const OrganInput in = make_organ_input(augmented, 1, c.id + " (augmented)", io);
+              data.push_back(sample_data(in, augmented_vertices(a, pseudo_world), v, options));
+              if (cache) store_variant(paths[static_cast<std::size_t>(v)], &data.back());
+            } catch (const InputError&) {
+              ++skipped_here;
+              if (cache) store_variant(paths[static_cast<std::size_t>(v)], nullptr);
             }
           }
-          if (cache) store_samples(path, *data, skipped_here);
         }
         skipped[static_cast<std::size_t>(g)] += skipped_here;
         surfaces.label = std::move(*label);
         surfaces.pseudo = geo::Mesh{surfaces.label.frame.to_world(surfaces.label.canonical), faces};
         std::vector<Sample>& samples = per_case[static_cast<std::size_t>(i)];
-        for (const SampleData& d : *data) samples.push_back(make_sample(d, sphere, options));
+        for (const SampleData& d : data) samples.push_back(make_sample(d, sphere, options));
         for (Sample& s : samples) {
           s.case_index = static_cast<int>(ci);
           s.organ_slot = slots[static_cast<std::size_t>(i)];

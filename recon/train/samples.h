@@ -13,9 +13,10 @@
 // (recon::make_fit_target of the variant's initial surface with the fit's options and
 // Rng(fit.seed): for variant 0 the very target its pseudo-label was fitted to).
 // Per case it also keeps the world surfaces validation compares with (truth, pseudo-label).
-// Cache: with a cache folder the samples of a case are stored in DIR/samples/<key>.pms (key: the
-// pseudo-label's key and every option a sample depends on, kSampleCode) and read back bit for
-// bit, so a second run skips the initial surfaces and re-rasterisations. Bump kSampleCode when
+// Cache: with a cache folder every variant is stored in DIR/samples/<key>.pms (key: the
+// pseudo-label's key and every option the variant depends on, kSampleCode; variant v does not
+// depend on how many variants a run asks for) and read back bit for bit, so a second run skips
+// the initial surfaces and re-rasterisations. Bump kSampleCode when
 // the making of samples changes (organ input, augmentation, rasterisation, the fit target).
 // Parallel over label maps (pm::parallel_for), each case's work in order: the same samples
 // whatever the thread count. A variant whose re-rasterisation cannot be reconstructed (outside

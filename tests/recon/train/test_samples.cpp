@@ -132,3 +132,27 @@ TEST_CASE("augmentation: a small rotation and scaling about the centroid, a tilt
     CHECK(static_cast<double>(n) * m->voxel_volume() == doctest::Approx(volume).epsilon(0.06));
   }
 }
+
+TEST_CASE("samples: variant v is the same whatever the number of variants, and cached per variant") {
+  const test::SyntheticSet s = test::synthetic_set("variants", 1, 0);
+  const train::TrainingSet set = train::read_training_set(s.csv);
+  const geo::IcosphereHierarchy ico = geo::icosphere_hierarchy(3);
+  const geo::Mesh& sphere = ico.levels[3];
+  train::SampleOptions options = quick_samples((fs::path(s.dir) / "cache").string());
+  options.augment.variants = 1;
+  const train::PreparedSet one = train::prepare_samples(set, {0}, {0}, sphere.V, sphere.F, options);
+  options.augment.variants = 3;
+  const train::PreparedSet three = train::prepare_samples(set, {0}, {0}, sphere.V, sphere.F, options);
+  CHECK(three.samples_cached == 0);  // variants 2 and 3 were new
+  REQUIRE(three.samples.size() == 4);
+  CHECK(three.samples[1].batch.points == one.samples[1].batch.points);
+  train::SampleOptions uncached = options;
+  uncached.pseudo.cache_dir.clear();
+  const train::PreparedSet fresh = train::prepare_samples(set, {0}, {0}, sphere.V, sphere.F, uncached);
+  REQUIRE(fresh.samples.size() == 4);
+  for (std::size_t i = 0; i < 4; ++i) {
+    CHECK(fresh.samples[i].batch.points == three.samples[i].batch.points);
+    CHECK(fresh.samples[i].label == three.samples[i].label);
+  }
+  CHECK(train::prepare_samples(set, {0}, {0}, sphere.V, sphere.F, options).samples_cached == 1);
+}
