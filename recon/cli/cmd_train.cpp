@@ -109,7 +109,7 @@ int run_train(int argc, char** argv) {
     args.option("output", 'o', "MODEL", "the trained model (.pmw)", &output);
     args.option("epochs-stage1", 0, "N", "epochs of stage 1 (default 60; --quick 2)", &epochs1);
     args.option("epochs-stage2", 0, "N", "epochs of stage 2 (default 20; --quick 2)", &epochs2);
-    args.option("supervision", 0, "MODE", "full (stage 1), semi (stage 2) or two-stage (default)", &supervision);
+    args.option("supervision", 0, "MODE", "full (stage 1), semi (stage 2), two-stage (default), or truth (stage 1 on the true surfaces: an ablation)", &supervision);
     args.option("conv", 0, "KIND", "geoconv (default) or 1dconv (the paper's Table 2 ablation)", &conv);
     args.option("base", 0, "SHAPE", "what the displacement is relative to: ellipsoid (default) or sphere (the paper)",
                 &base);

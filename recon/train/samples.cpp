@@ -13,6 +13,7 @@
 #include "common/parallel.h"
 #include "geometry/io/mesh_io.h"
 #include "geometry/io/nifti.h"
+#include "geometry/surface_distance.h"
 
 namespace pm::recon::train {
 
@@ -245,6 +246,24 @@ PreparedSet prepare_samples(const TrainingSet& set, const std::vector<int>& case
               ++skipped_here;
               if (cache) store_variant(paths[static_cast<std::size_t>(v)], nullptr);
             }
+          }
+        }
+        if (options.labels == LabelSource::truth) {  // the ablation: labels on the true surface
+          if (c.truth.empty()) throw FileError(set.source, c.id + ": truth labels need a true surface");
+          if (surfaces.truth.F.rows() == 0) surfaces.truth = geo::read_mesh(c.truth);
+          const Eigen::Vector3d centre = surfaces.truth.V.colwise().mean().transpose();
+          Rng stream = Rng(options.seed).split(case_stream(c.id));
+          std::vector<Augmentation> maps(static_cast<std::size_t>(variants) + 1);
+          for (int v = 1; v <= variants; ++v) {
+            Rng rng = stream.split(static_cast<std::uint64_t>(v));
+            maps[static_cast<std::size_t>(v)] = draw_augmentation(centre, options.augment, rng);
+          }
+          for (SampleData& d : data) {
+            const Augmentation& a = maps[static_cast<std::size_t>(d.variant)];
+            const geo::SurfaceDistance truth(d.variant == 0 ? surfaces.truth.V : augmented_vertices(a, surfaces.truth.V),
+                                             surfaces.truth.F);
+            for (Eigen::Index r = 0; r < d.label.rows(); ++r)
+              d.label.row(r) = truth.closest(d.label.row(r).transpose()).point.transpose();
           }
         }
         skipped[static_cast<std::size_t>(g)] += skipped_here;

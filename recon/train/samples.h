@@ -40,6 +40,11 @@ namespace pm::recon::train {
 
 inline constexpr const char* kSampleCode = "pelvimesh-training-sample/1";
 
+// What stage 1's labels are: the pseudo-labels (the paper), or (an ablation, for cases with a
+// true surface) the pseudo-label's vertices moved to their closest points on the true surface
+// (moved by the variant's map for an augmented variant): the truth in template order.
+enum class LabelSource { pseudo, truth };
+
 struct SampleOptions {
   OrganInputOptions input;            // points per organ, initial surface, seed of variant 0
   PseudoLabelOptions pseudo;          // the fit (pseudo-labels and stage-2 targets), cache; its
@@ -48,6 +53,7 @@ struct SampleOptions {
   int k = 16, cells_per_axis = 8;     // the model's graph (nn::ModelConfig)
   AugmentOptions augment;
   std::uint64_t seed = 0;             // augmentation streams
+  LabelSource labels = LabelSource::pseudo;
 };
 
 struct Sample {
@@ -57,7 +63,7 @@ struct Sample {
   nn::Batch batch;      // one cloud; batch.organ[0] is set per step (organ slot or unknown)
   nn::BatchStructure structure;
   geo::MatX3d base;     // #V x 3 canonical
-  geo::MatX3d label;    // #V x 3 canonical pseudo-label (template order)
+  geo::MatX3d label;    // #V x 3 canonical pseudo-label (template order), or the truth label
   std::shared_ptr<const optim::Target> target;  // stage 2
   geo::CanonicalFrame frame;
 };

@@ -36,7 +36,8 @@ void validate_options(const TrainOptions& o) {
 
 std::vector<int> stages_of(const TrainOptions& o) {
   switch (o.supervision) {
-    case Supervision::full: return {1};
+    case Supervision::full:
+    case Supervision::truth: return {1};
     case Supervision::semi: return {2};
     default: return {1, 2};
   }
@@ -61,6 +62,7 @@ std::string recipe_key(const TrainOptions& o, const nn::ModelConfig& config, con
   h.add(o.val_distance_samples);
   const SampleOptions& s = o.samples;
   h.add(static_cast<int>(s.base));
+  h.add(static_cast<int>(o.supervision == Supervision::truth ? LabelSource::truth : s.labels));
   h.add(s.input.points);
   h.add(static_cast<std::uint64_t>(s.input.seed));
   h.add(static_cast<std::uint64_t>(s.seed));
@@ -121,6 +123,7 @@ const char* supervision_name(Supervision s) {
   switch (s) {
     case Supervision::full: return "full";
     case Supervision::semi: return "semi";
+    case Supervision::truth: return "truth";
     default: return "two-stage";
   }
 }
@@ -129,7 +132,8 @@ Supervision parse_supervision(const std::string& text) {
   if (text == "full") return Supervision::full;
   if (text == "semi") return Supervision::semi;
   if (text == "two-stage") return Supervision::two_stage;
-  throw InputError("supervision: expected full, semi or two-stage, got '" + text + "'");
+  if (text == "truth") return Supervision::truth;
+  throw InputError("supervision: expected full, semi, two-stage or truth, got '" + text + "'");
 }
 
 TrainOptions quick_options() {
@@ -177,6 +181,7 @@ TrainResult train(const TrainingSet& set, const TrainOptions& o) {
   sample_options.k = config.k;
   sample_options.cells_per_axis = config.cells_per_axis;
   sample_options.pseudo.fit.template_level = o.template_level;
+  if (o.supervision == Supervision::truth) sample_options.labels = LabelSource::truth;
   const PreparedSet prepared = prepare_samples(set, cases, slots, sphere, faces, sample_options, o.on_prepare);
   result.train_cases = static_cast<int>(train_cases.size());
   result.val_cases = static_cast<int>(val_cases.size());

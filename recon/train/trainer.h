@@ -8,7 +8,9 @@
 //   3. stage 2     the fit's objective (optim/objective.h, evaluate_objective) on the network's
 //                  output vertices against each organ's make_fit_target target, backpropagated
 //                  to the weights: the same code the cold fit minimises
-// Supervision: full = stage 1 only, semi = stage 2 only, two_stage = 1 then 2 (paper Fig. 5).
+// Supervision: full = stage 1 only, semi = stage 2 only, two_stage = 1 then 2 (paper Fig. 5);
+// truth = stage 1 on labels from the true surfaces (LabelSource::truth, samples.h), an ablation
+// for data with true surfaces (the paper's method never sees them).
 // Each step: a batch of `batch` samples, one per tape, in parallel (ad::DataParallel), each
 // loss weighted 1 / batch; Adam with a cosine schedule per stage (optim/schedule.h) and optional
 // global-norm clipping. Every epoch visits each training organ once, in a permutation, with one
@@ -36,7 +38,7 @@
 
 namespace pm::recon::train {
 
-enum class Supervision { full, semi, two_stage };
+enum class Supervision { full, semi, two_stage, truth };
 const char* supervision_name(Supervision s);
 Supervision parse_supervision(const std::string& text);  // InputError naming the text
 

@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 
 #include "geometry/icosphere.h"
+#include "geometry/io/mesh_io.h"
 #include "geometry/io/nifti.h"
 #include "geometry/mesh_measures.h"
 #include "geometry/metrics.h"
@@ -155,4 +156,27 @@ TEST_CASE("samples: variant v is the same whatever the number of variants, and c
     CHECK(fresh.samples[i].label == three.samples[i].label);
   }
   CHECK(train::prepare_samples(set, {0}, {0}, sphere.V, sphere.F, options).samples_cached == 1);
+}
+
+TEST_CASE("samples: truth labels are the pseudo-label moved onto the (augmented) true surface") {
+  const test::SyntheticSet s = test::synthetic_set("truth_labels", 1, 0);
+  const train::TrainingSet set = train::read_training_set(s.csv);
+  const geo::IcosphereHierarchy ico = geo::icosphere_hierarchy(3);
+  const geo::Mesh& sphere = ico.levels[3];
+  train::SampleOptions options = quick_samples((fs::path(s.dir) / "cache").string());
+  options.augment.variants = 1;
+  const train::PreparedSet pseudo = train::prepare_samples(set, {0}, {0}, sphere.V, sphere.F, options);
+  options.labels = train::LabelSource::truth;
+  const train::PreparedSet truth = train::prepare_samples(set, {0}, {0}, sphere.V, sphere.F, options);
+  REQUIRE(truth.samples.size() == 2);
+  const geo::Mesh true_surface = geo::read_mesh(set.cases[0].truth);
+  const geo::SurfaceDistance d(true_surface.V, true_surface.F);
+  const train::Sample& own = truth.samples[0];
+  const Eigen::VectorXd on_truth = d.distances(own.frame.to_world(own.label));
+  const Eigen::VectorXd pseudo_off = d.distances(own.frame.to_world(pseudo.samples[0].label));
+  CHECK(on_truth.maxCoeff() < 1e-6);
+  CHECK(pseudo_off.mean() > 0.05);  // the pseudo-label is a fit, not the truth (mm)
+  CHECK((own.label - pseudo.samples[0].label).rowwise().norm().maxCoeff() * (1 / own.frame.scale) < 3.0);
+  CHECK(truth.samples[1].batch.points == pseudo.samples[1].batch.points);  // same inputs
+  CHECK(truth.samples[1].label != pseudo.samples[1].label);
 }
