@@ -69,7 +69,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> models;
   std::string split_name = "test", cache = (std::filesystem::path(cohort) / "pseudo_labels").string();
   bool with_fit = true;
-  int max_subjects = 1 << 30;
+  int max_subjects = -1;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--split" && i + 1 < argc) split_name = argv[++i];
@@ -81,7 +81,8 @@ int main(int argc, char** argv) {
   const train::Split split = split_name == "val" ? train::Split::val : split_name == "train" ? train::Split::train : train::Split::test;
   const train::TrainingSet set = train::read_training_set(cohort);
   std::vector<int> cases = set.indices(split);
-  if (static_cast<int>(cases.size()) > 3 * max_subjects) cases.resize(static_cast<std::size_t>(3 * max_subjects));
+  if (max_subjects >= 0 && cases.size() > static_cast<std::size_t>(max_subjects) * set.organs.size())
+    cases.resize(static_cast<std::size_t>(max_subjects) * set.organs.size());
   train::PseudoLabelOptions fit_options;  // FitOptions{} defaults, the network input's surface
   fit_options.cache_dir = cache;
   std::filesystem::create_directories(cache);
