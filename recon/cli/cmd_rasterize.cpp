@@ -1,4 +1,4 @@
-#include <iostream>
+#include <cstdio>
 
 #include "common/json.h"
 #include "common/parallel.h"
@@ -32,16 +32,21 @@ std::vector<int> parse_labels(const std::string& text, std::size_t count) {
 
 int run_rasterize(int argc, char** argv) {
   return run_guarded("rasterize", [&] {
+    const phantom::SagittalMriOptions mri_defaults;  // the library's (recon/phantom/mri_grid.h)
+    char grid_text[160];
+    std::snprintf(grid_text, sizeof grid_text, "%.2f x %.2f mm,\n%d x %d, %g mm slices left-right", mri_defaults.fov_mm / mri_defaults.matrix_i,
+                  mri_defaults.fov_mm / mri_defaults.matrix_i, mri_defaults.matrix_i, mri_defaults.matrix_j,
+                  mri_defaults.slice_spacing_mm);
     ArgParser args("rasterize",
                    "Rasterises closed meshes (world mm) into a label map with partial volume: a voxel gets a\n"
                    "mesh's label when the mesh fills >= 50% of it. The grid is that of a reference image\n"
-                   "(--like) or a sagittal pelvic MRI around the meshes (--sagittal-mri: 0.70 x 0.70 mm,\n"
-                   "344 x 262, 5 mm slices left-right). Earlier meshes win where two claim a voxel.");
+                   "(--like) or a sagittal pelvic MRI around the meshes (--sagittal-mri: " + std::string(grid_text) +
+                       "). Earlier meshes win where two claim a voxel.");
     std::vector<std::string> meshes;
-    std::string like, out, labels_text;
-    bool sagittal = false, force = false, json = false;
-    double obliquity = 0.0;
-    int supersample = 5, threads = 0;
+    std::string like, out, labels_text, json_path;
+    bool sagittal = false, force = false;
+    double obliquity = mri_defaults.max_obliquity_deg, slice_phase = 0.0;
+    int supersample = phantom::RasterizeOptions{}.supersample, threads = 0;
     std::uint64_t seed = 0;
     args.positional("MESH", "closed triangle meshes (.stl .obj .ply .off .vtk)", &meshes, 1, -1);
     args.option("like", 0, "REF", "use the grid (dims and affine) of this NIfTI image", &like);
@@ -49,21 +54,25 @@ int run_rasterize(int argc, char** argv) {
     args.option("labels", 0, "L1,L2,...", "label of each mesh (default 1, 2, ...)", &labels_text);
     args.option("supersample", 0, "S", "partial-volume samples per voxel axis (1..16)", &supersample);
     args.option("obliquity", 0, "DEG", "with --sagittal-mri: largest random tilt of the grid", &obliquity);
+    args.option("slice-phase", 0, "F", "with --sagittal-mri: shift of the slices, in [0, 1) slice spacings", &slice_phase);
     args.option("seed", 0, "S", "random seed of the tilt", &seed);
     args.option("threads", 0, "N", "worker threads (0: all cores)", &threads);
     args.option("output", 'o', "MASK", "output label map (.nii or .nii.gz)", &out);
     args.flag("force", "overwrite an existing output", &force);
-    args.flag("json", "print per-mesh volumes as JSON on stdout", &json);
+    args.option("json", 0, "FILE", "per-mesh volumes (mesh and mask) as JSON", &json_path);
     if (!args.parse(argc, argv, 2)) return 0;
     if (out.empty()) throw UsageError("missing -o MASK (see pelvimesh rasterize --help)");
     if (sagittal == !like.empty()) throw UsageError("give exactly one of --like REF and --sagittal-mri");
     if (supersample < 1 || supersample > 16) throw UsageError("--supersample: must be in [1, 16]");
     if (!(obliquity >= 0.0 && obliquity <= 15.0)) throw UsageError("--obliquity: must be in [0, 15] degrees");
     if (!sagittal && obliquity > 0.0) throw UsageError("--obliquity needs --sagittal-mri");
+    if (!(slice_phase >= 0.0 && slice_phase < 1.0)) throw UsageError("--slice-phase: must be in [0, 1)");
+    if (!sagittal && slice_phase > 0.0) throw UsageError("--slice-phase needs --sagittal-mri");
     const std::vector<int> labels = parse_labels(labels_text, meshes.size());
     std::vector<std::string> inputs = meshes;
     if (!like.empty()) inputs.push_back(like);
     check_output(out, inputs, force);
+    if (!json_path.empty()) check_output(json_path, inputs, force);
     ThreadLimit limit(threads);
 
     std::vector<geo::Mesh> loaded;
@@ -74,6 +83,7 @@ int run_rasterize(int argc, char** argv) {
     if (sagittal) {
       phantom::SagittalMriOptions mri;
       mri.max_obliquity_deg = obliquity;
+      mri.slice_phase = slice_phase;
       Rng rng(seed);
       grid = phantom::sagittal_mri_grid(pointers, mri, rng);
     } else {
@@ -85,7 +95,7 @@ int run_rasterize(int argc, char** argv) {
     geo::NiftiWriteOptions nifti;
     nifti.overwrite = force ? Overwrite::allow : Overwrite::refuse;
     geo::write_label_map(out, map, nifti);
-    if (json) {
+    if (!json_path.empty()) {
       Json j = Json::object();
       j["output"] = out;
       j["dims"] = Json::array({map.dims[0], map.dims[1], map.dims[2]});
@@ -102,7 +112,7 @@ int run_rasterize(int argc, char** argv) {
         list.push_back(e);
       }
       j["meshes"] = list;
-      std::cout << j.dump(2) << "\n";
+      write_json(json_path, j);
     }
     return 0;
   });
