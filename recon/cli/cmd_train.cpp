@@ -107,16 +107,24 @@ int run_train(int argc, char** argv) {
                    "to the CSV). See docs/training.md.");
     args.positional("COHORT_DIR|MANIFEST.csv", "training data", &inputs);
     args.option("output", 'o', "MODEL", "the trained model (.pmw)", &output);
-    args.option("epochs-stage1", 0, "N", "epochs of stage 1 (default 60; --quick 2)", &epochs1);
-    args.option("epochs-stage2", 0, "N", "epochs of stage 2 (default 20; --quick 2)", &epochs2);
+    const recon::train::TrainOptions defaults{}, quick_recipe = recon::train::quick_options();
+    const auto both = [&](int normal, int tiny) {
+      return " (default " + std::to_string(normal) + "; --quick " + std::to_string(tiny) + ")";
+    };
+    args.option("epochs-stage1", 0, "N", "epochs of stage 1" + both(defaults.epochs_stage1, quick_recipe.epochs_stage1),
+                &epochs1);
+    args.option("epochs-stage2", 0, "N", "epochs of stage 2" + both(defaults.epochs_stage2, quick_recipe.epochs_stage2),
+                &epochs2);
     args.option("supervision", 0, "MODE", "full (stage 1), semi (stage 2), two-stage (default), or truth (stage 1 on the true surfaces: an ablation)", &supervision);
     args.option("conv", 0, "KIND", "geoconv (default) or 1dconv (the paper's Table 2 ablation)", &conv);
     args.option("base", 0, "SHAPE", "what the displacement is relative to: ellipsoid (default) or sphere (the paper)",
                 &base);
-    args.option("augment", 0, "N", "augmented re-rasterisations per training organ (default 3; 0: off)", &augment);
-    args.option("batch", 0, "B", "samples per step (default 8)", &batch);
-    args.option("lr-stage1", 0, "RATE", "Adam learning rate of stage 1 (default 1e-3)", &lr1);
-    args.option("lr-stage2", 0, "RATE", "Adam learning rate of stage 2 (default 2e-4)", &lr2);
+    args.option("augment", 0, "N", "augmented re-rasterisations per training organ, 0: off" +
+                                             both(defaults.samples.augment.variants, quick_recipe.samples.augment.variants),
+                &augment);
+    args.option("batch", 0, "B", "samples per step (default " + std::to_string(defaults.batch) + ")", &batch);
+    args.option("lr-stage1", 0, "RATE", "Adam learning rate of stage 1 (default " + number_text(defaults.lr_stage1) + ")", &lr1);
+    args.option("lr-stage2", 0, "RATE", "Adam learning rate of stage 2 (default " + number_text(defaults.lr_stage2) + ")", &lr2);
     args.option("cache", 0, "DIR", "pseudo-label cache (default: pseudo_labels/ beside the input)", &cache);
     args.option("checkpoint", 0, "FILE", "checkpoint written after every epoch (default MODEL.ckpt)", &checkpoint);
     args.option("resume", 0, "CHECKPOINT", "continue an interrupted run of the same command", &resume);
