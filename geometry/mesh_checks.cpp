@@ -162,7 +162,7 @@ MeshReport check_mesh(const Mesh& mesh, const MeshCheckOptions& options) {
   r.degenerate_faces =
       static_cast<int>(degenerate_faces(mesh, options.degenerate_relative_area).size());
   r.duplicate_faces = static_cast<int>(duplicate_faces(F).size());
-  r.self_intersections = self_intersections(mesh);
+  if (options.find_self_intersections) r.self_intersections = self_intersections(mesh);
   return r;
 }
 

@@ -28,6 +28,9 @@ namespace pm::geo {
 
 struct MeshCheckOptions {
   double degenerate_relative_area = 1e-10;  // >= 0
+  // false: skip the self-intersection search (the costly part on big meshes) when only the
+  // topology is wanted; the report's self_intersections stays empty and fe_ready() means nothing.
+  bool find_self_intersections = true;
 };
 
 struct MeshReport {

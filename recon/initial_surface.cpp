@@ -18,6 +18,9 @@ std::string label_list(const std::vector<int>& labels) {
   return s;
 }
 
+// Components and genus only: the self-intersection search is not needed on marching cubes output.
+const geo::MeshCheckOptions topology_only{.find_self_intersections = false};
+
 bool touches_border(const geo::Mask& m) {
   const geo::VoxelBox box = geo::bounding_box(m);
   for (int a = 0; a < 3; ++a)
@@ -36,7 +39,7 @@ geo::Mesh extract(const geo::Mask& mask, const InitialSurfaceOptions& options) {
     si.factor = options.interpolation_factor;
     mesh = geo::marching_cubes(geo::interpolate_slices(mask, si), 0.0f);
   }
-  if (geo::check_mesh(mesh).components > 1) mesh = geo::keep_largest_component(mesh).mesh;
+  if (geo::check_mesh(mesh, topology_only).components > 1) mesh = geo::keep_largest_component(mesh).mesh;
   return mesh;
 }
 
@@ -87,7 +90,7 @@ InitialSurface initial_surface(const geo::Mask& input, const std::string& source
   if (out.touches_border) out.warnings.push_back("the organ touches the image border: its surface is closed there");
 
   out.mesh = extract(out.mask, options);
-  int genus = geo::check_mesh(out.mesh).genus;
+  int genus = geo::check_mesh(out.mesh, topology_only).genus;
   if (genus > 0 && options.remove_handles) {
     // Handles come from thin bridges (removed by opening) or tunnels (filled by closing) in the
     // segmentation, often between thick slices. Try both with growing balls and keep the candidate
@@ -112,7 +115,7 @@ InitialSurface initial_surface(const geo::Mask& input, const std::string& source
       const std::int64_t change = std::abs(geo::count_foreground(repaired) - base);
       if (genus == 0 && change >= best_change) continue;
       geo::Mesh candidate = extract(repaired, options);
-      const int g = geo::check_mesh(candidate).genus;
+      const int g = geo::check_mesh(candidate, topology_only).genus;
       if (g >= 0 && (g < genus || (g == genus && change < best_change))) {
         out.mesh = std::move(candidate);
         genus = g;
