@@ -52,3 +52,10 @@ endforeach()
 foreach(t ${PELVIMESH_TEST_TARGETS})
   add_dependencies(${t} example_mlp_regression pelvimesh)
 endforeach()
+# The installed package as another project uses it (tests/install/test_install.sh). Not in the
+# sanitizer build: the separately built example would lack the sanitizers' runtime.
+if(NOT PELVIMESH_SANITIZE)
+  add_test(NAME install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.sh
+                                ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
+  set_tests_properties(install PROPERTIES TIMEOUT 900)
+endif()

@@ -24,4 +24,8 @@ labels=$(ls "$work"/cohort/P*/labels.nii.gz | head -n 1)
 # The installed CLI finds the installed model without configuration, and so does the example.
 (cd "$work" && env -u PELVIMESH_MODEL "$work/examples/example_reconstruct_organ" "$labels" 1 bladder "$work/bladder.stl")
 "$work/prefix/bin/pelvimesh" info "$work/bladder.stl" | grep -q "FE-ready"
+(cd "$work" && env -u PELVIMESH_MODEL "$work/prefix/bin/pelvimesh" reconstruct "$labels" --labels bladder=1,uterus=2,rectum=3 \
+   --out-dir "$work/patient" --json "$work/patient.json" 2>/dev/null)
+for organ in bladder uterus rectum; do test -s "$work/patient/$organ.stl"; done
+grep -q "share/pelvimesh/models/pelvimesh.pmw" "$work/patient.json"
 echo "install test: ok"
