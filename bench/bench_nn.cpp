@@ -14,10 +14,9 @@
 // e.g. --benchmark_filter='train_step/2/8/0/100/2/', for the peak of one configuration).
 // CPU time is the process's (both threads).
 #include <benchmark/benchmark.h>
-#include <sys/resource.h>
 
 #include "autodiff/data_parallel.h"
-
+#include "bench/nn_inputs.h"
 #include "common/parallel.h"
 #include "common/rng.h"
 #include "nn/layers/edge_conv.h"
@@ -32,32 +31,8 @@ using M = ad::Matrix<float>;
 
 namespace {
 
-double peak_rss_mb() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return static_cast<double>(u.ru_maxrss) / 1024.0;
-}
-
-void add_cloud(nn::Batch& b, int n, const Eigen::RowVector3d& axes, int organ, pm::Rng& rng) {
-  const int begin = static_cast<int>(b.points.rows());
-  b.points.conservativeResize(begin + n, 3);
-  b.normals.conservativeResize(begin + n, 3);
-  for (int i = 0; i < n; ++i) {
-    Eigen::RowVector3d d(rng.normal(), rng.normal(), rng.normal());
-    d.normalize();
-    b.points.row(begin + i) = d.cwiseProduct(axes);
-    b.normals.row(begin + i) = d.cwiseQuotient(axes).normalized();
-  }
-  if (b.cloud_offsets.empty()) b.cloud_offsets.push_back(0);
-  b.cloud_offsets.push_back(begin + n);
-  b.organ.push_back(organ);
-}
-
-nn::Batch make_batch(int clouds, int points, pm::Rng& rng) {
-  nn::Batch b;
-  for (int s = 0; s < clouds; ++s) add_cloud(b, points, {1.0, 0.5 + 0.05 * s, 0.4 + 0.03 * s}, s % 4, rng);
-  return b;
-}
+using pm::bench::make_batch;
+using pm::bench::peak_rss_mb;
 
 struct EdgeFixture {
   nn::Graph g;
