@@ -11,6 +11,7 @@
 #include "geometry/mesh_measures.h"
 #include "geometry/point_grid.h"
 #include "geometry/sampling.h"
+#include "geometry/self_intersection.h"
 #include "geometry/surface_distance.h"
 #include "geometry/topology.h"
 
@@ -105,6 +106,15 @@ double dice_on_grid(const Mesh& a, const Mesh& b, int grid) {
 double dice_against_mask(const Mesh& mesh, const Mask& mask) {
   require_faces(mesh, "dice");
   return dice(voxelize(mesh, mask.dims, mask.voxel_to_world), mask);
+}
+
+double self_intersecting_face_percent(const Mesh& mesh) {
+  if (mesh.F.rows() == 0) return 0.0;
+  std::vector<char> hit(static_cast<std::size_t>(mesh.F.rows()), 0);
+  for (const auto& [f, g] : self_intersections(mesh)) hit[static_cast<std::size_t>(f)] = hit[static_cast<std::size_t>(g)] = 1;
+  long count = 0;
+  for (char h : hit) count += h;
+  return 100.0 * static_cast<double>(count) / static_cast<double>(mesh.F.rows());
 }
 
 double normal_consistency(const Mesh& mesh) {

@@ -45,6 +45,11 @@ double laplacian_smoothing(const MatX3d& before, const MatX3d& after, const MatX
 // Eq. 13 as a mean over directed edges of the squared edge length.
 double edge_length_consistency(const Mesh& mesh);
 
+// Percentage (0-100) of the faces that intersect at least one other face of the same mesh, by
+// self_intersection.h's rule (shared vertices and edges are not intersections): the measure
+// CorticalFlow and CortexODE report. 0 for an empty or intersection-free mesh.
+double self_intersecting_face_percent(const Mesh& mesh);
+
 // Relative volume error (|vol(a) - vol(b)| / vol(b)) of closed surfaces.
 double volume_error(const Mesh& a, const Mesh& reference);
 

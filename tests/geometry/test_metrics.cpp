@@ -8,6 +8,7 @@
 #include "geometry/icosphere.h"
 #include "geometry/mesh_measures.h"
 #include "geometry/metrics.h"
+#include "geometry/self_intersection.h"
 #include "geometry/topology.h"
 
 using namespace pm;
@@ -137,4 +138,25 @@ TEST_CASE("canonical frame: unit radius about the vertex centroid, exact inverse
   CHECK(c.colwise().mean().norm() < 1e-14);
   CHECK((f.to_world(c) - a.V).cwiseAbs().maxCoeff() < 1e-12);
   CHECK_THROWS_AS(CanonicalFrame::of(MatX3d::Zero(3, 3)), InputError);
+}
+
+TEST_CASE("percentage of self-intersecting faces: none on a sphere, a naive pair loop on two crossing spheres") {
+  CHECK(self_intersecting_face_percent(icosphere(3)) == 0);
+  CHECK(self_intersecting_face_percent(Mesh{}) == 0);
+  // Two unit spheres 1.2 apart in one mesh: the faces near their intersection circle cross.
+  const Mesh a = icosphere(2), b = scaled(icosphere(2), 1.0, {1.2, 0, 0});
+  Mesh both;
+  both.V.resize(a.V.rows() + b.V.rows(), 3);
+  both.V << a.V, b.V;
+  both.F.resize(a.F.rows() + b.F.rows(), 3);
+  both.F << a.F, (b.F.array() + static_cast<int>(a.V.rows())).matrix();
+  std::vector<char> hit(static_cast<std::size_t>(both.F.rows()), 0);
+  for (int f = 0; f < both.F.rows(); ++f)
+    for (int g = f + 1; g < both.F.rows(); ++g)
+      if (faces_intersect(both, f, g)) hit[static_cast<std::size_t>(f)] = hit[static_cast<std::size_t>(g)] = 1;
+  int count = 0;
+  for (char h : hit) count += h;
+  REQUIRE(count > 0);
+  CHECK(self_intersecting_face_percent(both) == doctest::Approx(100.0 * count / both.F.rows()));
+  CHECK(self_intersecting_face_percent(both) < 50);
 }
