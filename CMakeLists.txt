@@ -20,6 +20,7 @@ find_package(TBB REQUIRED)
 find_package(nanoflann REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(Boost 1.74 REQUIRED)  # header-only: Boost.Math (common/statistics.cpp)
+find_package(nlohmann_json 3 REQUIRED)  # header-only: reading JSON manifests
 find_path(GMSH_INCLUDE_DIR gmsh.h REQUIRED)
 find_library(GMSH_LIBRARY gmsh REQUIRED)
 add_library(pelvimesh_gmsh_dep INTERFACE)
@@ -68,6 +69,7 @@ pelvimesh_library(pelvimesh_geometry geometry pelvimesh_common nanoflann::nanofl
 pelvimesh_library(pelvimesh_nn nn pelvimesh_autodiff pelvimesh_geometry)
 pelvimesh_library(pelvimesh_optim optim pelvimesh_autodiff pelvimesh_geometry)
 pelvimesh_library(pelvimesh_recon recon pelvimesh_optim pelvimesh_nn pelvimesh_gmsh_dep)
+target_link_libraries(pelvimesh_recon PRIVATE nlohmann_json::nlohmann_json)
 
 # The subcommands are a library (the tests list them); main.cpp only dispatches.
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/recon/cli/*.cpp)
