@@ -4,6 +4,7 @@
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 #include <tbb/partitioner.h>
+#include <tbb/task_arena.h>
 
 namespace pm {
 
@@ -17,6 +18,8 @@ void parallel_for_impl(std::ptrdiff_t n, std::ptrdiff_t grain, const RangeFn& fn
 void parallel_invoke_impl(std::span<const std::function<void()>> tasks) {
   tbb::parallel_for(std::size_t{0}, tasks.size(), [&](std::size_t i) { tasks[i](); });
 }
+
+void isolate(const std::function<void()>& fn) { tbb::this_task_arena::isolate(fn); }
 
 struct ThreadLimit::Impl {
   std::unique_ptr<tbb::global_control> control;

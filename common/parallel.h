@@ -38,6 +38,12 @@ void parallel_invoke(F&&... tasks) {
   parallel_invoke_impl(list);
 }
 
+// Runs `fn` so that a thread waiting inside it (at the end of a nested parallel_for) only takes
+// work spawned inside `fn`, never an unrelated task of an outer parallel loop. Wrap the body of
+// an outer loop whose iterations take locks (Gmsh's, a model cache's): otherwise a thread that
+// holds the lock could start another iteration on its own stack and wait for itself.
+void isolate(const std::function<void()>& fn);
+
 // Limits the number of worker threads for the lifetime of the object (CLI --threads).
 // threads <= 0 keeps TBB's default (all cores).
 class ThreadLimit {

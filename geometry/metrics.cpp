@@ -108,13 +108,21 @@ double dice_against_mask(const Mesh& mesh, const Mask& mask) {
   return dice(voxelize(mesh, mask.dims, mask.voxel_to_world), mask);
 }
 
-double self_intersecting_face_percent(const Mesh& mesh) {
-  if (mesh.F.rows() == 0) return 0.0;
-  std::vector<char> hit(static_cast<std::size_t>(mesh.F.rows()), 0);
-  for (const auto& [f, g] : self_intersections(mesh)) hit[static_cast<std::size_t>(f)] = hit[static_cast<std::size_t>(g)] = 1;
+double self_intersecting_face_percent(const std::vector<std::array<int, 2>>& pairs, int faces) {
+  if (faces <= 0) return 0.0;
+  std::vector<char> hit(static_cast<std::size_t>(faces), 0);
+  for (const auto& [f, g] : pairs) {
+    PELVIMESH_ASSERT(f >= 0 && g >= 0 && f < faces && g < faces);
+    hit[static_cast<std::size_t>(f)] = hit[static_cast<std::size_t>(g)] = 1;
+  }
   long count = 0;
   for (char h : hit) count += h;
-  return 100.0 * static_cast<double>(count) / static_cast<double>(mesh.F.rows());
+  return 100.0 * static_cast<double>(count) / static_cast<double>(faces);
+}
+
+double self_intersecting_face_percent(const Mesh& mesh) {
+  if (mesh.F.rows() == 0) return 0.0;
+  return self_intersecting_face_percent(self_intersections(mesh), static_cast<int>(mesh.F.rows()));
 }
 
 double normal_consistency(const Mesh& mesh) {

@@ -3,6 +3,7 @@
 // (evaluate in the canonical frame of the reference for canonical figures, in mm for mm).
 #pragma once
 
+#include <array>
 #include <vector>
 
 #include "common/rng.h"
@@ -49,6 +50,8 @@ double edge_length_consistency(const Mesh& mesh);
 // self_intersection.h's rule (shared vertices and edges are not intersections): the measure
 // CorticalFlow and CortexODE report. 0 for an empty or intersection-free mesh.
 double self_intersecting_face_percent(const Mesh& mesh);
+// The same from the pairs already found (self_intersections(mesh), e.g. MeshReport's) and #F.
+double self_intersecting_face_percent(const std::vector<std::array<int, 2>>& pairs, int faces);
 
 // Relative volume error (|vol(a) - vol(b)| / vol(b)) of closed surfaces.
 double volume_error(const Mesh& a, const Mesh& reference);
