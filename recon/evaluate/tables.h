@@ -1,0 +1,33 @@
+// tables.md of `pelvimesh evaluate`: the paper's Table 1 (methods x metrics, per organ, fidelity
+// and quality), Table 2 (GeoConv vs 1DConv, stage-1 models), Table 3 (tetrahedral quality vs
+// the smoothers, pooled over organs), the Fig. 5 table (full / semi / two-stage amortisation,
+// normalised scores) and the Fig. 6 table (DSC and distance vs iteration, hot vs cold start).
+// Each cell: mean (95% CI) with the paper's significance stars, a P column of two-tailed paired
+// t-tests against the table's reference method; the paper's own numbers in rows marked "paper:".
+// A table whose methods were not run says so in one line instead of being left out silently.
+#pragma once
+
+#include <string>
+
+#include "recon/evaluate/aggregate.h"
+#include "recon/evaluate/measure.h"
+
+namespace pm::eval {
+
+struct TablesContext {
+  std::string reference;    // the method the p-values of Tables 1 and 3 compare against
+  std::string description;  // one paragraph at the top: data, command, machine, time
+  TetSettings tet_settings = TetSettings::paper;
+};
+
+// The method the tables compare against: "hybrid" when run, else "hot", else "cold", else the first.
+std::string default_reference(const Aggregates& a);
+
+std::string tables_markdown(const Aggregates& a, const TablesContext& context);
+
+// "0.0055** (0.0048–0.0062)": 4 significant digits; stars from `test` when given.
+std::string mean_ci_cell(const stats::Summary& s, const stats::PairedTest* test);
+// 4 significant digits, or "—" for NaN.
+std::string format_value(double v);
+
+}  // namespace pm::eval

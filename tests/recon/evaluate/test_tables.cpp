@@ -1,0 +1,54 @@
+#include <doctest/doctest.h>
+
+#include "recon/evaluate/aggregate.h"
+#include "recon/evaluate/tables.h"
+#include "tests/recon/evaluate/synthetic_rows.h"
+
+using namespace pm;
+
+TEST_CASE("tables: mean (CI) cells with the paper's stars, p columns, the paper's rows, absent tables said") {
+  const eval::Aggregates a(test::synthetic_rows());
+  CHECK(eval::default_reference(a) == "hot");
+  eval::TablesContext c;
+  c.reference = eval::default_reference(a);
+  c.description = "Synthetic rows.";
+  const std::string md = eval::tables_markdown(a, c);
+  CHECK(md.find("Synthetic rows.") != std::string::npos);
+  CHECK(md.find("### bladder: fidelity") != std::string::npos);
+  CHECK(md.find("### uterus: quality") != std::string::npos);
+  CHECK(md.find("| mc | 3 (1 failed) |") != std::string::npos);
+  // The reference row has "--" in its P columns; the cells are those of mean_ci_cell.
+  const stats::Summary s = *a.summary("bladder", "cold", eval::Metric::dsc64);
+  const auto t = a.paired("bladder", "cold", "hot", eval::Metric::dsc64);
+  REQUIRE(t);
+  const std::string cell = eval::mean_ci_cell(s, &*t);
+  CHECK(md.find(cell + " | " + stats::format_p(t->p)) != std::string::npos);
+  CHECK(md.find("paper: Ours (its network, vs its optimised reference) | 20 | 0.0055 (0.0048–0.0062)") != std::string::npos);
+  CHECK(md.find("## Table 2") != std::string::npos);
+  CHECK(md.find("Not run: needs the ablation models") != std::string::npos);
+  CHECK(md.find("### Lowest element-wise value") != std::string::npos);
+  CHECK(md.find("| laplacian | 8 |") != std::string::npos);  // pooled over both organs
+  CHECK(md.find("paper: Humphrey |  | 0.0028** (0.0021–0.0035)") != std::string::npos);
+  CHECK(md.find("Not run: needs the main (two-stage) model") != std::string::npos);
+  CHECK(md.find("| 100 |") != std::string::npos);  // Fig. 6 checkpoint rows
+  // The overall score appears for the methods with all five metrics only (mc has no LS).
+  CHECK(md.find("overall score") != std::string::npos);
+}
+
+TEST_CASE("tables: number format") {
+  CHECK(eval::format_value(0.00551) == "0.00551");
+  CHECK(eval::format_value(0.98765) == "0.9877");
+  CHECK(eval::format_value(3.2e-6) == "3.200e-06");
+  CHECK(eval::format_value(24037) == "24037");
+  CHECK(eval::format_value(NAN) == "—");
+  stats::Summary s;
+  s.n = 1;
+  s.mean = 0.5;
+  CHECK(eval::mean_ci_cell(s, nullptr) == "0.5");
+  s.n = 3;
+  s.ci_low = 0.25;
+  s.ci_high = 0.75;
+  stats::PairedTest t;
+  t.p = 0.003;
+  CHECK(eval::mean_ci_cell(s, &t) == "0.5** (0.25–0.75)");
+}
