@@ -9,6 +9,7 @@ int run_tetra(int argc, char** argv);
 int run_demo(int argc, char** argv);
 int run_phantom(int argc, char** argv);
 int run_rasterize(int argc, char** argv);
+int run_evaluate(int argc, char** argv);
 
 const std::vector<Command>& commands() {
   static const std::vector<Command> list = {
@@ -18,6 +19,7 @@ const std::vector<Command>& commands() {
       {"rasterize", "turn closed meshes into an MRI-like label map (partial volume)", run_rasterize},
       {"fit", "cold-start reconstruction: deform a sphere template onto each organ", run_fit},
       {"tetra", "fill closed organ surfaces with tetrahedra (Gmsh) and report element quality", run_tetra},
+      {"evaluate", "the paper's tables and figures with statistics, on phantoms or a manifest", run_evaluate},
       {"demo", "run the main job on the bundled sample", run_demo},
   };
   return list;

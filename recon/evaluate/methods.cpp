@@ -70,10 +70,10 @@ std::vector<MethodSpec> select_methods(const std::string& list, bool main_model,
     bool known = false;
     for (const MethodSpec& m : all) known = known || m.name == item;
     if (!known) {
-      if (item == "network" || item == "hot") throw InputError("--methods: '" + item + "' needs a model (--model)");
+      if (item == "network" || item == "hot") throw UsageError("--methods: '" + item + "' needs a model (--model)");
       std::string names_known;
       for (const MethodSpec& m : all) names_known += (names_known.empty() ? "" : ", ") + m.name;
-      throw InputError("--methods: unknown method '" + item + "' (known: " + names_known + ")");
+      throw UsageError("--methods: unknown method '" + item + "' (known: " + names_known + ")");
     }
     names.push_back(item);
   }

@@ -44,7 +44,7 @@ struct MethodSpec {
 // a main model, then one row per ablation model name.
 std::vector<MethodSpec> available_methods(bool main_model, const std::vector<std::string>& ablations);
 // A comma-separated selection of available_methods by name (order kept as available_methods');
-// "all" or empty: all of them. Throws InputError naming an unknown or unavailable method.
+// "all" or empty: all of them. Throws UsageError naming an unknown or unavailable method.
 std::vector<MethodSpec> select_methods(const std::string& list, bool main_model, const std::vector<std::string>& ablations);
 
 // The trained models of a run, shared by all threads (predict_canonical is thread-safe; a mutex

@@ -4,6 +4,10 @@
 #include <cstdio>
 #include <sstream>
 
+#include "common/svg.h"
+#include "recon/evaluate/figures.h"
+#include "recon/evaluate/tables.h"
+
 namespace pm::eval {
 
 namespace {
@@ -106,6 +110,45 @@ Json summary_json(const Aggregates& a, const SummaryContext& context) {
   }
   j["organs"] = organs;
   return j;
+}
+
+const std::vector<std::string>& report_file_names() {
+  static const std::vector<std::string> names{"tables.md",      "cases.csv",       "summary.json",      "fig6_dsc.svg",
+                                              "fig6_distance.svg", "box_distance.svg", "box_native_dsc.svg"};
+  return names;
+}
+
+std::vector<ReportFile> report_files(const std::vector<OrganResult>& rows, const ReportContext& context) {
+  const Aggregates a(rows);
+  const std::string reference = context.reference.empty() ? default_reference(a) : context.reference;
+  auto figure = [](std::string svg, const std::string& title, const std::string& missing) {
+    if (!svg.empty()) return svg;
+    Svg empty(480, 120);
+    empty.title(title);
+    empty.text(240, 50, title, text_style(14, TextAnchor::middle));
+    empty.text(240, 80, missing, text_style(12, TextAnchor::middle));
+    return empty.str();
+  };
+  TablesContext tables;
+  tables.reference = reference;
+  tables.description = context.description;
+  tables.tet_settings = context.tet_settings;
+  SummaryContext summary;
+  summary.reference = reference;
+  summary.run = context.run;
+  return {
+      {"tables.md", tables_markdown(a, tables)},
+      {"cases.csv", cases_csv(rows)},
+      {"summary.json", summary_json(a, summary).dump(2) + "\n"},
+      {"fig6_dsc.svg", figure(convergence_figure(a, true), "Fig. 6: DSC vs iteration",
+                              "no curve: needs the cold method and cases with a true surface")},
+      {"fig6_distance.svg", figure(convergence_figure(a, false), "Fig. 6: distance vs iteration",
+                                   "no curve: needs the cold method and cases with a true surface")},
+      {"box_distance.svg", figure(box_plot_figure(a, Metric::mean_distance, "Mean distance to the true surface (mm)"),
+                                  "Mean distance to the true surface", "no case with a true surface")},
+      {"box_native_dsc.svg", figure(box_plot_figure(a, Metric::native_dsc, "DSC against the mask (native grid)"),
+                                    "DSC against the mask", "no value")},
+  };
 }
 
 }  // namespace pm::eval

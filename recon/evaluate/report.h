@@ -11,6 +11,7 @@
 
 #include "common/json.h"
 #include "recon/evaluate/aggregate.h"
+#include "recon/evaluate/measure.h"
 #include "recon/evaluate/result.h"
 
 namespace pm::eval {
@@ -22,5 +23,20 @@ struct SummaryContext {
   Json run = Json::object();  // command, inputs, options, machine, times
 };
 Json summary_json(const Aggregates& a, const SummaryContext& context);
+
+// Every file of a report, with fixed names (so that a caller can declare them before the run):
+// tables.md, cases.csv, summary.json, fig6_dsc.svg, fig6_distance.svg, box_distance.svg,
+// box_native_dsc.svg. A figure without data is an SVG saying so.
+struct ReportContext {
+  std::string reference;    // "" : default_reference (tables.h)
+  std::string description;  // the paragraph atop tables.md
+  Json run = Json::object();
+  TetSettings tet_settings = TetSettings::paper;
+};
+struct ReportFile {
+  std::string name, content;
+};
+const std::vector<std::string>& report_file_names();
+std::vector<ReportFile> report_files(const std::vector<OrganResult>& rows, const ReportContext& context);
 
 }  // namespace pm::eval

@@ -265,7 +265,7 @@ void fig6(std::ostringstream& out, const Aggregates& a) {
 std::string format_value(double v) {
   if (!std::isfinite(v)) return kDash;
   char b[32];
-  if (v != 0 && (std::fabs(v) >= 1e5 || std::fabs(v) < 1e-4)) std::snprintf(b, sizeof b, "%.3e", v);
+  if (v != 0 && (std::fabs(v) >= 1e9 || std::fabs(v) < 1e-4)) std::snprintf(b, sizeof b, "%.3e", v);
   else if (std::fabs(v) >= 1000) std::snprintf(b, sizeof b, "%.0f", v);
   else std::snprintf(b, sizeof b, "%.4g", v);
   return b;
