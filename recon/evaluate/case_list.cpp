@@ -1,7 +1,5 @@
 #include "recon/evaluate/case_list.h"
 
-#include <nlohmann/json.hpp>
-
 #include <cstring>
 #include <filesystem>
 #include <set>
@@ -9,6 +7,7 @@
 
 #include "common/error.h"
 #include "common/file_io.h"
+#include "common/json.h"
 
 namespace pm::eval {
 
@@ -61,30 +60,30 @@ int CaseList::organ_count() const {
 CaseList cases_from_cohort(const std::string& dir, phantom::Split split) {
   const std::string manifest = (fs::path(dir) / "cohort.json").string();
   if (!fs::exists(manifest)) throw FileError(dir, "not a phantom cohort folder (no cohort.json)");
-  const Bytes bytes = read_file(manifest);
-  nlohmann::ordered_json j;
+  const Json j = Json::read(manifest);
+  CaseList list;
+  list.source = dir;
   try {
-    j = nlohmann::ordered_json::parse(bytes.begin(), bytes.end());
-    CaseList list;
-    list.source = dir;
-    const auto& labels = j.at("labels");
-    for (const auto& c : j.at("cases")) {
-      if (c.at("split").get<std::string>() != phantom::split_name(split)) continue;
+    const Json& labels = j.at("labels");
+    for (const Json& c : j.at("cases").elements()) {
+      if (c.at("split").as_string() != phantom::split_name(split)) continue;
       Scan scan;
-      scan.id = c.at("id").get<std::string>();
-      const auto& files = c.at("files");
-      scan.mask_path = (fs::path(dir) / files.at("labels").get<std::string>()).string();
+      scan.id = c.at("id").as_string();
+      const Json& files = c.at("files");
+      scan.mask_path = (fs::path(dir) / files.at("labels").as_string()).string();
       for (const auto& [organ, label] : labels.items())
-        add_organ(scan, OrganCase{organ, label.get<int>(), (fs::path(dir) / files.at(organ).get<std::string>()).string()},
+        add_organ(scan, OrganCase{organ, static_cast<int>(label.as_int()), (fs::path(dir) / files.at(organ).as_string()).string()},
                   manifest);
       list.scans.push_back(std::move(scan));
     }
-    if (list.scans.empty())
-      throw FileError(manifest, std::string("the cohort has no subject in its ") + phantom::split_name(split) + " split");
-    return list;
-  } catch (const nlohmann::json::exception& e) {
+  } catch (const FileError&) {
+    throw;
+  } catch (const InputError& e) {
     throw FileError(manifest, std::string("not a cohort manifest: ") + e.what());
   }
+  if (list.scans.empty())
+    throw FileError(manifest, std::string("the cohort has no subject in its ") + phantom::split_name(split) + " split");
+  return list;
 }
 
 CaseList cases_from_manifest(const std::string& csv_path) {

@@ -2,10 +2,9 @@
 
 #include <algorithm>
 
-#include <nlohmann/json.hpp>
-
 #include <sstream>
 
+#include "common/json.h"
 #include "recon/evaluate/aggregate.h"
 #include "recon/evaluate/report.h"
 #include "tests/recon/evaluate/synthetic_rows.h"
@@ -32,16 +31,16 @@ TEST_CASE("report: cases.csv has one line per row and every metric column; summa
   const eval::Aggregates a(rows);
   eval::SummaryContext c;
   c.reference = "hot";
-  const nlohmann::json j = nlohmann::json::parse(eval::summary_json(a, c).dump(2));
-  CHECK(j.at("reference_method") == "hot");
-  const auto& cold = j.at("organs").at("bladder").at("cold");
-  CHECK(cold.at("rows") == 4);
-  CHECK(cold.at("metrics").at("dsc64").at("n") == 4);
-  CHECK(cold.at("metrics").at("dsc64").at("mean").get<double>() ==
+  const Json j = Json::parse(eval::summary_json(a, c).dump(2), "summary.json");
+  CHECK(j.at("reference_method").as_string() == "hot");
+  const Json& cold = j.at("organs").at("bladder").at("cold");
+  CHECK(cold.at("rows").as_int() == 4);
+  CHECK(cold.at("metrics").at("dsc64").at("n").as_int() == 4);
+  CHECK(cold.at("metrics").at("dsc64").at("mean").as_number() ==
         doctest::Approx(a.summary("bladder", "cold", eval::Metric::dsc64)->mean));
-  CHECK(cold.at("metrics").at("dsc64").at("paired_t_vs_reference").at("p").get<double>() ==
+  CHECK(cold.at("metrics").at("dsc64").at("paired_t_vs_reference").at("p").as_number() ==
         doctest::Approx(a.paired("bladder", "cold", "hot", eval::Metric::dsc64)->p));
-  CHECK(cold.at("curves").at("dsc64").size() == 3);
-  CHECK(j.at("organs").at("all").at("mc").at("failed") == 1);
-  CHECK_FALSE(j.at("organs").at("bladder").at("hot").at("metrics").at("dsc64").contains("paired_t_vs_reference"));
+  CHECK(cold.at("curves").at("dsc64").elements().size() == 3);
+  CHECK(j.at("organs").at("all").at("mc").at("failed").as_int() == 1);
+  CHECK(j.at("organs").at("bladder").at("hot").at("metrics").at("dsc64").find("paired_t_vs_reference") == nullptr);
 }
