@@ -260,6 +260,26 @@ void fig6(std::ostringstream& out, const Aggregates& a) {
   }
 }
 
+void time_table(std::ostringstream& out, const Aggregates& a) {
+  out << "## Time by method\n\n"
+      << "CPU-side wall time of each row's own work (the initial surface included), summed over the rows, and of its "
+         "tetrahedral meshing; rows run two at a time on two threads, and rows taken from the cache keep the time they "
+         "took when computed.\n\n";
+  out << header({"method", "rows", "surface s (sum)", "surface s (mean)", "tets", "tet s (sum)", "tet s (mean)"});
+  double total = 0, total_tets = 0;
+  for (const std::string& m : a.methods()) {
+    const std::vector<double> s = a.values(kAllOrgans, m, Metric::seconds), t = a.values(kAllOrgans, m, Metric::tet_seconds);
+    double sum = 0, tsum = 0;
+    for (double v : s) sum += v;
+    for (double v : t) tsum += v;
+    total += sum;
+    total_tets += tsum;
+    out << join_row({m, std::to_string(a.cases(kAllOrgans, m)), format_value(sum), s.empty() ? kDash : format_value(sum / s.size()),
+                     std::to_string(t.size()), format_value(tsum), t.empty() ? kDash : format_value(tsum / t.size())});
+  }
+  out << join_row({"**all**", "", format_value(total), "", "", format_value(total_tets), ""}) << "\n";
+}
+
 }  // namespace
 
 std::string format_value(double v) {
@@ -295,6 +315,7 @@ std::string tables_markdown(const Aggregates& a, const TablesContext& c) {
   table3(out, a, c);
   fig5(out, a);
   fig6(out, a);
+  time_table(out, a);
   return out.str();
 }
 

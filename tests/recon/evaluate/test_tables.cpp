@@ -31,6 +31,8 @@ TEST_CASE("tables: mean (CI) cells with the paper's stars, p columns, the paper'
   CHECK(md.find("paper: Humphrey |  | 0.0028** (0.0021–0.0035)") != std::string::npos);
   CHECK(md.find("Not run: needs the main (two-stage) model") != std::string::npos);
   CHECK(md.find("| 100 |") != std::string::npos);  // Fig. 6 checkpoint rows
+  // Time by method: 8 rows of 4 s each (synthetic_rows: 1 + method index), 8 meshed in 0 s.
+  CHECK(md.find("| hot | 8 | 32 | 4 | 0 | 0 | — |") != std::string::npos);
   // The overall score appears for the methods with all five metrics only (mc has no LS).
   CHECK(md.find("overall score") != std::string::npos);
 }
