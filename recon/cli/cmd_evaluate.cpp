@@ -208,6 +208,8 @@ int run_evaluate(int argc, char** argv) {
     eval::ReportContext context;
     context.description = description.str();
     context.tet_settings = tet_settings;
+    for (const eval::MethodSpec& m : methods)
+      if (m.template_based()) context.score_methods.push_back(m.name);
     context.run["input"] = cases.source;
     context.run["scans"] = static_cast<int>(cases.scans.size());
     context.run["organs"] = cases.organ_count();

@@ -133,6 +133,7 @@ std::vector<ReportFile> report_files(const std::vector<OrganResult>& rows, const
   tables.reference = reference;
   tables.description = context.description;
   tables.tet_settings = context.tet_settings;
+  tables.score_methods = context.score_methods;
   SummaryContext summary;
   summary.reference = reference;
   summary.run = context.run;

@@ -32,6 +32,7 @@ struct ReportContext {
   std::string description;  // the paragraph atop tables.md
   Json run = Json::object();
   TetSettings tet_settings = TetSettings::paper;
+  std::vector<std::string> score_methods;  // TablesContext::score_methods
 };
 struct ReportFile {
   std::string name, content;

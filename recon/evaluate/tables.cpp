@@ -77,8 +77,8 @@ void table1(std::ostringstream& out, const Aggregates& a, const TablesContext& c
       << "Fidelity against the true surfaces (CD: eq. 8, 5000 samples per surface, canonical units of the truth's frame; "
          "DSC: eq. 9 on 64^3); mean (95% CI), paired t-test against **"
       << c.reference << "**. Quality (NC eq. 10, ELC eq. 13 in canonical units, LS eq. 11-12 against the template or the "
-         "smoother's input), self-intersecting faces, FE-ready fraction, the weighted overall score (eq. 14-15 on the means "
-         "of the methods that have all five metrics) and the time per organ.\n\n";
+         "smoother's input), self-intersecting faces, FE-ready fraction, the weighted overall score (eq. 14-15 on the means; "
+         "among the template methods only, since ELC and LS depend on the mesh resolution) and the time per organ.\n\n";
   for (const std::string& organ : a.organs()) {
     out << "### " << organ << ": fidelity\n\n";
     out << header({"method", "n", "CD", "P", "CD (mm^2)", "DSC", "P", "mean dist (mm)", "P", "HD95 (mm)", "native DSC", "P"});
@@ -99,7 +99,8 @@ void table1(std::ostringstream& out, const Aggregates& a, const TablesContext& c
     out << "\n### " << organ << ": quality\n\n";
     out << header({"method", "NC", "P", "ELC", "P", "LS", "P", "self-int. faces (%)", "FE-ready (%)", "overall score",
                    "time (s)"});
-    const std::map<std::string, geo::NormalizedScores> scores = overall_scores(a, organ, a.methods());
+    const std::map<std::string, geo::NormalizedScores> scores =
+        overall_scores(a, organ, c.score_methods.empty() ? a.methods() : c.score_methods);
     for (const std::string& m : a.methods()) {
       std::vector<std::string> row{m};
       for (Metric metric : {Metric::nc, Metric::elc, Metric::ls}) {

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "recon/evaluate/aggregate.h"
 #include "recon/evaluate/measure.h"
@@ -18,6 +19,11 @@ struct TablesContext {
   std::string reference;    // the method the p-values of Tables 1 and 3 compare against
   std::string description;  // one paragraph at the top: data, command, machine, time
   TetSettings tet_settings = TetSettings::paper;
+  // The methods whose overall score (eq. 14-15) Table 1 gives: those that deform the template
+  // (same vertex count, LS against the same sphere). ELC and LS depend on the mesh resolution
+  // and on what "before" is, so a score that mixes a 10^5-vertex smoothed surface with a
+  // 2562-vertex template would reward resolution, not quality. Empty: every method with all five.
+  std::vector<std::string> score_methods;
 };
 
 // The method the tables compare against: "hybrid" when run, else "hot", else "cold", else the first.

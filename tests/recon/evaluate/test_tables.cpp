@@ -1,10 +1,30 @@
 #include <doctest/doctest.h>
 
+#include <sstream>
+#include <vector>
+
 #include "recon/evaluate/aggregate.h"
 #include "recon/evaluate/tables.h"
 #include "tests/recon/evaluate/synthetic_rows.h"
 
 using namespace pm;
+
+namespace {
+
+// The overall-score cell of `method`'s first quality row (the one with the FE-ready "100.0").
+std::string quality_score(const std::string& md, const std::string& method) {
+  std::istringstream in(md);
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("| " + method + " |", 0) != 0 || line.find("| 100.0 |") == std::string::npos) continue;
+    std::vector<std::string> cells;
+    std::istringstream row(line);
+    for (std::string cell; std::getline(row, cell, '|');) cells.push_back(cell);
+    return cells.size() >= 3 ? cells[cells.size() - 2].substr(1, cells[cells.size() - 2].size() - 2) : "";
+  }
+  return "no row";
+}
+
+}  // namespace
 
 TEST_CASE("tables: mean (CI) cells with the paper's stars, p columns, the paper's rows, absent tables said") {
   const eval::Aggregates a(test::synthetic_rows());
@@ -33,8 +53,14 @@ TEST_CASE("tables: mean (CI) cells with the paper's stars, p columns, the paper'
   CHECK(md.find("| 100 |") != std::string::npos);  // Fig. 6 checkpoint rows
   // Time by method: 8 rows of 4 s each (synthetic_rows: 1 + method index), 8 meshed in 0 s.
   CHECK(md.find("| hot | 8 | 32 | 4 | 0 | 0 | — |") != std::string::npos);
-  // The overall score appears for the methods with all five metrics only (mc has no LS).
+  // The overall score: for the methods with all five metrics (mc has no LS), or only those named.
   CHECK(md.find("overall score") != std::string::npos);
+  CHECK(quality_score(md, "laplacian") != "—");
+  CHECK(quality_score(md, "mc") == "—");
+  c.score_methods = {"cold", "hot"};
+  const std::string scored = eval::tables_markdown(a, c);
+  CHECK(quality_score(scored, "laplacian") == "—");
+  CHECK(quality_score(scored, "cold") != "—");
 }
 
 TEST_CASE("tables: number format") {
