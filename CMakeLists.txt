@@ -45,39 +45,111 @@ if(CMAKE_BUILD_TYPE MATCHES "Rel")
   add_compile_definitions(EIGEN_NO_DEBUG)
 endif()
 
-# One library per folder; dependencies point one way:
+# One library per folder (recon/ is split by what it links); dependencies point one way:
 #   common <- autodiff <- nn
-#   common <- geometry
-#   autodiff, geometry <- optim <- recon <- pelvimesh (CLI)
-function(pelvimesh_library name folder)
-  file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
-  list(FILTER srcs EXCLUDE REGEX ".*/recon/cli/.*")
+#   common <- geometry <- tetra (the one Gmsh user), phantom
+#   autodiff, geometry <- optim <- recon (surface reconstruction: links neither Gmsh nor phantoms)
+#   recon, phantom <- train <- evaluate -> tetra
+#   recon, phantom, tetra, train, evaluate <- the CLI
+# pelvimesh_library(NAME GLOBS... DEPENDS deps...): the sources matching the globs (relative to
+# the source tree; FOLDER/** for a folder with its sub-folders) as one static library.
+include(GNUInstallDirs)
+set(PELVIMESH_LIBRARIES)
+function(pelvimesh_library name)
+  cmake_parse_arguments(L "" "" "GLOBS;DEPENDS" ${ARGN})
+  set(srcs)
+  foreach(g ${L_GLOBS})
+    if(g MATCHES "/\\*\\*$")  # FOLDER/**: the .cpp files of the folder and its sub-folders
+      string(REGEX REPLACE "/\\*\\*$" "" base ${g})
+      file(GLOB_RECURSE found CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${base}/*.cpp)
+    else()
+      file(GLOB found CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${g})
+    endif()
+    list(APPEND srcs ${found})
+  endforeach()
   if(srcs)
     add_library(${name} STATIC ${srcs})
-    target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-    target_link_libraries(${name} PUBLIC ${ARGN})
+    target_include_directories(${name} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/pelvimesh>)
+    target_link_libraries(${name} PUBLIC ${L_DEPENDS})
   else()  # a folder whose code has not been written yet
     add_library(${name} INTERFACE)
-    target_include_directories(${name} INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
-    target_link_libraries(${name} INTERFACE ${ARGN})
+    target_include_directories(${name} INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                                                 $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/pelvimesh>)
+    target_link_libraries(${name} INTERFACE ${L_DEPENDS})
   endif()
+  string(REPLACE "pelvimesh_" "" export_name ${name})
+  set_target_properties(${name} PROPERTIES EXPORT_NAME ${export_name})
+  add_library(pelvimesh::${export_name} ALIAS ${name})
+  set(PELVIMESH_LIBRARIES ${PELVIMESH_LIBRARIES} ${name} PARENT_SCOPE)
 endfunction()
 
-pelvimesh_library(pelvimesh_common common Eigen3::Eigen TBB::tbb ZLIB::ZLIB nlohmann_json::nlohmann_json Boost::headers)
-pelvimesh_library(pelvimesh_autodiff autodiff pelvimesh_common)
-pelvimesh_library(pelvimesh_geometry geometry pelvimesh_common nanoflann::nanoflann)
-pelvimesh_library(pelvimesh_nn nn pelvimesh_autodiff pelvimesh_geometry)
-pelvimesh_library(pelvimesh_optim optim pelvimesh_autodiff pelvimesh_geometry)
-pelvimesh_library(pelvimesh_recon recon pelvimesh_optim pelvimesh_nn pelvimesh_gmsh_dep)
+pelvimesh_library(pelvimesh_common GLOBS common/*.cpp DEPENDS Eigen3::Eigen TBB::tbb ZLIB::ZLIB nlohmann_json::nlohmann_json)
+# Boost.Math is header-only and included by common/statistics.cpp alone: a private include path, so
+# that neither our headers nor the installed package depend on Boost.
+target_include_directories(pelvimesh_common SYSTEM PRIVATE ${Boost_INCLUDE_DIRS})
+if(PELVIMESH_NATIVE)  # the same instruction set in every program that includes our headers (Eigen's ABI)
+  target_compile_options(pelvimesh_common PUBLIC -march=native -mno-avx512f)
+endif()
+pelvimesh_library(pelvimesh_autodiff GLOBS autodiff/*.cpp DEPENDS pelvimesh_common)
+pelvimesh_library(pelvimesh_geometry GLOBS geometry/** DEPENDS pelvimesh_common nanoflann::nanoflann)
+pelvimesh_library(pelvimesh_nn GLOBS nn/** DEPENDS pelvimesh_autodiff pelvimesh_geometry)
+pelvimesh_library(pelvimesh_optim GLOBS optim/** DEPENDS pelvimesh_autodiff pelvimesh_geometry)
+pelvimesh_library(pelvimesh_recon GLOBS recon/*.cpp DEPENDS pelvimesh_optim pelvimesh_nn)
+pelvimesh_library(pelvimesh_phantom GLOBS recon/phantom/*.cpp DEPENDS pelvimesh_geometry)
+pelvimesh_library(pelvimesh_tetra GLOBS recon/tetra/*.cpp DEPENDS pelvimesh_geometry pelvimesh_gmsh_dep)
+pelvimesh_library(pelvimesh_train GLOBS recon/train/** DEPENDS pelvimesh_recon pelvimesh_phantom)
+pelvimesh_library(pelvimesh_evaluate GLOBS recon/evaluate/** DEPENDS pelvimesh_train pelvimesh_tetra)
+
+# Where the model is found without configuration (recon/model_location.h).
+set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/recon/model_location.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+  PELVIMESH_INSTALL_MODEL_DIR="${CMAKE_INSTALL_FULL_DATADIR}/pelvimesh/models"
+  PELVIMESH_SOURCE_MODEL_DIR="${CMAKE_CURRENT_SOURCE_DIR}/models")
 
 # The subcommands are a library (the tests list them); main.cpp only dispatches.
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/recon/cli/*.cpp)
 list(FILTER cli_srcs EXCLUDE REGEX ".*/recon/cli/main\\.cpp$")
 add_library(pelvimesh_cli STATIC ${cli_srcs})
-target_link_libraries(pelvimesh_cli PUBLIC pelvimesh_recon)
+target_link_libraries(pelvimesh_cli PUBLIC pelvimesh_recon pelvimesh_phantom pelvimesh_tetra pelvimesh_train
+                                           pelvimesh_evaluate)
 target_compile_definitions(pelvimesh_cli PUBLIC PELVIMESH_VERSION="${PROJECT_VERSION}")
 add_executable(pelvimesh ${CMAKE_CURRENT_SOURCE_DIR}/recon/cli/main.cpp)
 target_link_libraries(pelvimesh PRIVATE pelvimesh_cli)
+
+# Installation (`cmake --install build --prefix P`): the CLI, the bundled model, the libraries with
+# their headers, and a CMake package, so that another project can
+#   find_package(pelvimesh REQUIRED)  target_link_libraries(app PRIVATE pelvimesh::recon)
+# (pelvimesh::recon reconstructs surfaces and links neither Gmsh nor the phantom code; add
+# pelvimesh::tetra for tetrahedral meshes, pelvimesh::phantom for the synthetic cohort).
+install(TARGETS pelvimesh RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/pelvimesh/models
+        FILES_MATCHING PATTERN "*.pmw" PATTERN "README.md")
+foreach(folder common autodiff geometry nn optim recon)
+  install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${folder} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/pelvimesh
+          FILES_MATCHING PATTERN "*.h" PATTERN "cli" EXCLUDE)
+endforeach()
+set_target_properties(pelvimesh_gmsh_dep PROPERTIES EXPORT_NAME gmsh_dep)
+install(TARGETS ${PELVIMESH_LIBRARIES} pelvimesh_gmsh_dep EXPORT pelvimeshTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(EXPORT pelvimeshTargets NAMESPACE pelvimesh:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pelvimesh)
+include(CMakePackageConfigHelpers)
+file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/pelvimeshConfig.cmake.in CONTENT [=[
+@PACKAGE_INIT@
+include(CMakeFindDependencyMacro)
+find_dependency(Eigen3 3.4 NO_MODULE)
+find_dependency(TBB)
+find_dependency(nanoflann)
+find_dependency(ZLIB)
+find_dependency(nlohmann_json 3)
+include("${CMAKE_CURRENT_LIST_DIR}/pelvimeshTargets.cmake")
+check_required_components(pelvimesh)
+]=] @ONLY)
+configure_package_config_file(${CMAKE_CURRENT_BINARY_DIR}/pelvimeshConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/pelvimeshConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pelvimesh)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/pelvimeshConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/pelvimeshConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/pelvimeshConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pelvimesh)
 
 add_subdirectory(examples)
 if(PELVIMESH_TESTS)
