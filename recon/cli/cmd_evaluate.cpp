@@ -2,6 +2,7 @@
 // manifest, with statistics, resumable. The work is recon/evaluate/'s; this file parses the
 // options, calls the phases and prints.
 #include <chrono>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -16,6 +17,7 @@
 #include "recon/evaluate/case_list.h"
 #include "recon/evaluate/report.h"
 #include "recon/evaluate/runner.h"
+#include "recon/model_location.h"
 
 namespace pm::cli {
 
@@ -93,28 +95,31 @@ int run_evaluate(int argc, char** argv) {
       method.curve_every = 10;
       method.measure.cd_samples = method.measure.distance_samples = 1500;
       method.measure.curve_samples = 500;
+      method.hybrid_iterations = 20;
       tet_scans = 1;  // and the template methods only (tets_methods below)
     }
     ArgParser args("evaluate",
                    "Reproduces the paper's tables and figures on cases whose true surfaces are known: every organ of\n"
                    "a phantom cohort's test split (or of a manifest CSV mask,label,organ[,truth_surface]) reconstructed\n"
-                   "by each method (marching cubes, + Laplacian / Taubin / HC, slice interpolation, the cold fit, the\n"
-                   "network alone and refined from its hot start, ablation models) and measured (CD, DSC, NC, LS, ELC,\n"
+                   "by each method (marching cubes, + Laplacian / Taubin / HC / windowed sinc, slice interpolation, the\n"
+                   "cold fit, the network alone, the hybrid, the hot-start refinement, ablation models) and measured (CD, DSC, NC, LS, ELC,\n"
                    "normalised scores; distance and HD95 to the truth; native DSC; self-intersections; tet quality).\n"
                    "Writes DIR/tables.md (means, 95% CI, paired t-tests; the paper's numbers beside ours),\n"
                    "DIR/cases.csv, DIR/summary.json and SVG figures. Resumable: each row is cached in DIR/cache and\n"
                    "a rerun computes only what is missing or stale (another binary, input or option).");
     args.positional("INPUT", "phantom cohort folder (pelvimesh phantom) or manifest .csv", &inputs);
     args.option("out-dir", 0, "DIR", "where the tables, figures and the cache go", &out_dir);
-    args.option("model", 0, "MODEL", "trained model for the network rows (pelvimesh train)", &model_path);
+    args.option("model", 0, "MODEL", "trained model for the network rows (default: the bundled model, as reconstruct "
+                "finds it; without one the network rows are left out)", &model_path);
     args.option("ablation", 0, "NAME=MODEL,...", "ablation models, each a network-alone row: 1dconv and full (stage 1 only; "
                 "Table 2), full and semi (stage 2 only; Fig. 5)", &ablation_text);
-    args.option("methods", 0, "LIST", "comma-separated subset: mc,laplacian,taubin,hc,interp,cold,network,hot,NAME "
+    args.option("methods", 0, "LIST", "comma-separated subset: mc,laplacian,taubin,hc,wsinc,interp,cold,network,hybrid,hot,NAME "
                 "(default: all available)", &methods_text);
     args.option("placements", 0, "K", "slice placements per scan: the label map, then K-1 re-rasterisations of the true "
                 "surfaces at random slice phases", &placements);
     args.option("split", 0, "NAME", "the cohort split evaluated: test, val or train", &split_text);
-    args.option("iterations", 0, "N", "cold-fit iterations (and of the hot-start refinement)", &method.fit.iterations);
+    args.option("iterations", 0, "N", "cold-fit iterations (and of the hot-start refinement `hot`)", &method.fit.iterations);
+    args.option("hybrid-iterations", 0, "N", "refinement iterations of the hybrid (the paper's 100)", &method.hybrid_iterations);
     args.option("curve-every", 0, "K", "a Fig. 6 curve point every K iterations (0: no curves)", &method.curve_every);
     args.option("tet-scans", 0, "N", "tetrahedralise (Table 3) the first N scans' organs (-1: all, 0: none)", &tet_scans);
     args.option("tet-settings", 0, "NAME", "paper (Gmsh Delaunay on the surface as given) or pipeline (pelvimesh tetra's "
@@ -131,6 +136,8 @@ int run_evaluate(int argc, char** argv) {
     if (placements < 1 || placements > 100) throw UsageError("--placements must be in 1..100");
     if (method.fit.iterations < 1 || method.fit.iterations > 100000) throw UsageError("--iterations must be in 1..100000");
     if (method.curve_every < 0) throw UsageError("--curve-every must be >= 0");
+    if (method.hybrid_iterations < 0 || method.hybrid_iterations > 100000)
+      throw UsageError("--hybrid-iterations must be in 0..100000");
     if (tet_scans < -1) throw UsageError("--tet-scans must be >= -1");
     if (threads < 0) throw UsageError("--threads must be >= 0");
     const phantom::Split split = parse_split(split_text);
@@ -138,6 +145,15 @@ int run_evaluate(int argc, char** argv) {
     const auto ablations = parse_ablations(ablation_text);
     std::vector<std::string> ablation_names;
     for (const auto& [name, path] : ablations) ablation_names.push_back(name);
+    bool no_model = false;
+    if (model_path.empty()) {  // the bundled model when there is one (recon/model_location.h)
+      try {
+        model_path = recon::find_model();
+      } catch (const FileError&) {
+        if (std::getenv("PELVIMESH_MODEL")) throw;  // a model named but missing is an error
+        no_model = true;                            // said once the inputs are known to be good
+      }
+    }
     const std::vector<eval::MethodSpec> methods = eval::select_methods(methods_text, !model_path.empty(), ablation_names);
 
     // Outputs: the report files, declared (and checked) before any work. An earlier evaluate's
@@ -164,12 +180,13 @@ int run_evaluate(int argc, char** argv) {
     options.seed = seed;
     options.tet_settings = tet_settings;
     options.tet_scans = tet_scans;
-    if (quick) options.tet_methods = {"cold", "network", "hot"};  // smoothed marching cubes: 10^5 tets each
+    if (quick) options.tet_methods = {"cold", "network", "hybrid"};  // smoothed marching cubes: 10^5 tets each
     options.cache_dir = (fs::path(out_dir) / "cache").string();
     ThreadLimit limit(threads);
 
     const bool terminal = stderr_is_terminal();
     const auto t0 = std::chrono::steady_clock::now();
+    if (no_model) std::cerr << "pelvimesh evaluate: no model given or bundled: the network rows are left out\n";
     std::fprintf(stderr, "pelvimesh evaluate: %zu scans, %d organs, %zu methods, %d placement(s)\n", cases.scans.size(),
                  cases.organ_count(), methods.size(), placements);
     const eval::Evaluation evaluation = eval::run_evaluation(cases, models, options, [&](const eval::Progress& p) {
@@ -200,7 +217,7 @@ int run_evaluate(int argc, char** argv) {
                 << "Command: `pelvimesh";
     for (int a = 1; a < argc; ++a) description << ' ' << argv[a];
     description << "`\n\nCold fit and hot refinement: " << method.fit.iterations << " iterations, template level "
-                << method.fit.template_level << "; network rows: "
+                << method.fit.template_level << "; hybrid: " << method.hybrid_iterations << " iterations; network rows: "
                 << (models.main ? models.main->name + " (" + models.main->checksum + ")" : std::string("no model given"));
     for (const auto& [name, m] : models.ablations) description << "; " << name << ": " << m->name << " (" << m->checksum << ")";
     description << ".\n\nMachine: " << cpu_model() << ", " << max_threads() << " worker thread(s); wall time of this run "
@@ -221,6 +238,7 @@ int run_evaluate(int argc, char** argv) {
     context.run["seconds"] = evaluation.seconds;
     context.run["threads"] = max_threads();
     context.run["fit_iterations"] = method.fit.iterations;
+    context.run["hybrid_iterations"] = method.hybrid_iterations;
     context.run["model"] = models.main ? models.main->name + " " + models.main->checksum : std::string();
     context.run["tet_settings"] = eval::tet_settings_name(tet_settings);
     context.run["tet_scans"] = tet_scans;

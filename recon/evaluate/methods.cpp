@@ -5,6 +5,7 @@
 
 #include "common/error.h"
 #include "geometry/icosphere.h"
+#include "recon/reconstruct.h"
 
 namespace pm::eval {
 
@@ -51,10 +52,12 @@ std::vector<MethodSpec> available_methods(bool main_model, const std::vector<std
   m.push_back({"laplacian", MethodKind::smoothed, geo::Smoother::laplacian, ""});
   m.push_back({"taubin", MethodKind::smoothed, geo::Smoother::taubin, ""});
   m.push_back({"hc", MethodKind::smoothed, geo::Smoother::hc, ""});
+  m.push_back({"wsinc", MethodKind::smoothed, geo::Smoother::windowed_sinc, ""});
   m.push_back({"interp", MethodKind::slice_interpolation, geo::Smoother::none, ""});
   m.push_back({"cold", MethodKind::cold_fit, geo::Smoother::none, ""});
   if (main_model) {
     m.push_back({"network", MethodKind::network, geo::Smoother::none, ""});
+    m.push_back({"hybrid", MethodKind::hybrid, geo::Smoother::none, ""});
     m.push_back({"hot", MethodKind::refined, geo::Smoother::none, ""});
   }
   for (const std::string& a : ablations) m.push_back({a, MethodKind::network, geo::Smoother::none, a});
@@ -70,7 +73,7 @@ std::vector<MethodSpec> select_methods(const std::string& list, bool main_model,
     bool known = false;
     for (const MethodSpec& m : all) known = known || m.name == item;
     if (!known) {
-      if (item == "network" || item == "hot") throw UsageError("--methods: '" + item + "' needs a model (--model)");
+      if (item == "network" || item == "hybrid" || item == "hot") throw UsageError("--methods: '" + item + "' needs a model (--model)");
       std::string names_known;
       for (const MethodSpec& m : all) names_known += (names_known.empty() ? "" : ", ") + m.name;
       throw UsageError("--methods: unknown method '" + item + "' (known: " + names_known + ")");
@@ -153,6 +156,7 @@ double OrganData::setup_seconds(const MethodSpec& method, const Models& models) 
     case MethodKind::smoothed: return mc_seconds_;
     case MethodKind::slice_interpolation:
     case MethodKind::cold_fit: return interpolated_seconds_;
+    case MethodKind::hybrid: return 0;  // reconstruct makes its own inputs, timed in its runs
     case MethodKind::network:
     case MethodKind::refined: {
       const auto it = models.ablations.find(method.model);
@@ -196,6 +200,7 @@ MethodRun run_method(const MethodSpec& method, OrganData& organ, const std::stri
       run.ls_before = geo::icosphere(options.fit.template_level).V;
       return run;
     }
+    case MethodKind::hybrid: throw InternalError("evaluate: hybrid rows come from run_hybrid");
     case MethodKind::network:
     case MethodKind::refined: {
       recon::TrainedModel& model = models.get(method.model);
@@ -207,7 +212,9 @@ MethodRun run_method(const MethodSpec& method, OrganData& organ, const std::stri
       if (method.kind == MethodKind::network) {
         run.mesh = geo::Mesh{input.frame.to_world(start), sphere.F};
       } else {
-        recon::FitOptions fit = options.fit;
+        recon::FitOptions fit = recon::hot_start_refinement(options.fit.iterations);
+        fit.target_points = options.fit.target_points;
+        fit.seed = options.fit.seed;
         fit.template_level = model.template_level;
         run.mesh = logged_fit(input.initial, fit, &start, ref, options, run.curve).mesh;
       }
@@ -217,6 +224,47 @@ MethodRun run_method(const MethodSpec& method, OrganData& organ, const std::stri
     }
   }
   throw InternalError("evaluate: unknown method kind");
+}
+
+HybridRuns run_hybrid(const MethodSpec& method, const geo::LabelMap& labels, const std::vector<OrganCase>& organs,
+                      std::vector<OrganData*> data, const std::string& source, Models& models, const MethodOptions& options) {
+  HybridRuns out;
+  out.runs.resize(organs.size());
+  out.errors.resize(organs.size());
+  recon::TrainedModel& model = models.get(method.model);
+  std::vector<recon::OrganRequest> requests;
+  std::vector<std::size_t> index;  // request -> organ
+  for (std::size_t o = 0; o < organs.size(); ++o) {
+    try {
+      data[o]->network_input(model);
+      data[o]->reference();
+      requests.push_back({organs[o].organ, organs[o].label});
+      index.push_back(o);
+    } catch (const InputError& e) {
+      out.errors[o] = e.what();
+    }
+  }
+  if (requests.empty()) return out;
+  recon::ReconstructOptions ro;
+  ro.refine = recon::hot_start_refinement(options.hybrid_iterations);
+  ro.refine.target_points = options.fit.target_points;
+  ro.refine.seed = options.fit.seed;
+  try {
+    const recon::Reconstruction r = recon::reconstruct(labels, requests, model, ro, source);
+    const geo::MatX3d sphere = geo::icosphere(model.template_level).V;
+    for (std::size_t k = 0; k < r.organs.size(); ++k) {
+      const recon::OrganReconstruction& o = r.organs[k];
+      MethodRun run;
+      run.mesh = o.fit.mesh;
+      run.ls_before = sphere;
+      run.seconds = o.seconds_input + o.seconds_network + o.seconds_refine + o.seconds_checks +
+                    r.seconds_contacts / static_cast<double>(r.organs.size());
+      out.runs[index[k]] = std::move(run);
+    }
+  } catch (const InputError& e) {
+    for (std::size_t o : index) out.errors[o] = e.what();
+  }
+  return out;
 }
 
 }  // namespace pm::eval

@@ -58,7 +58,7 @@ struct CurvePoint {
 
 struct OrganResult {
   std::string scan;     // Scan::id
-  int placement = 0;    // 0: the label map as given; k > 0: the truth re-rasterised (placement.h)
+  int placement = 0;    // 0: the label map as given; k > 0: the truth re-rasterised (runner.h)
   std::string organ;
   std::string method;
   std::string error;      // why the method failed (empty: it ran); the metrics are then NaN

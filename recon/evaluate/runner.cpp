@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <map>
+#include <memory>
 #include <mutex>
 
 #include "common/error.h"
@@ -10,7 +12,7 @@
 #include "geometry/io/mesh_io.h"
 #include "geometry/io/nifti.h"
 #include "recon/evaluate/cache.h"
-#include "recon/evaluate/placement.h"
+#include "recon/phantom/placement.h"
 
 namespace pm::eval {
 
@@ -47,7 +49,11 @@ std::string row_key(const OrganResult& row, const OrganCase& organ, const Method
   h.add(inputs);
   h.add(row.scan);
   h.add(row.placement);
-  if (row.placement > 0) h.add(static_cast<std::uint64_t>(o.seed));
+  if (row.placement > 0) {
+    h.add(static_cast<std::uint64_t>(o.seed));
+    h.add(o.placements);  // placement k of K: its slice phase is k / K
+    h.add(o.max_tilt_deg);
+  }
   h.add(organ.organ);
   h.add(organ.label);
   h.add(method.name);
@@ -59,13 +65,17 @@ std::string row_key(const OrganResult& row, const OrganCase& organ, const Method
   h.add(m.distance_samples);
   h.add(m.dsc_grid);
   h.add(static_cast<std::uint64_t>(m.seed));
+  const recon::FitOptions& f = o.method.fit;
   if (method.kind == MethodKind::cold_fit || method.kind == MethodKind::refined) {
-    const recon::FitOptions& f = o.method.fit;
     h.add(f.iterations);
     h.add(f.template_level);
+    h.add(f.coarse_levels);
+    h.add(f.learning_rate);
+  }
+  if (method.kind == MethodKind::hybrid) h.add(o.method.hybrid_iterations);
+  if (method.kind == MethodKind::cold_fit || method.kind == MethodKind::refined || method.kind == MethodKind::hybrid) {
     h.add(f.target_points);
     h.add(static_cast<std::uint64_t>(f.seed));
-    h.add(f.learning_rate);
   }
   if (has_curve(method)) {
     h.add(o.method.curve_every);
@@ -173,45 +183,64 @@ Evaluation run_evaluation(const CaseList& cases, Models& models, const EvaluateO
               meshes.push_back(&truths[o]);
               ids.push_back(scan.organs[o].label);
             }
-            labels = placement_label_map(meshes, ids, unit.placement, unit.scan, options.seed);
+            phantom::PlacedAnatomy placed = phantom::place(
+                meshes, ids, phantom::placement(unit.placement, options.placements, options.max_tilt_deg, options.seed));
+            labels = std::move(placed.labels);
+            for (std::size_t o = 0; o < truths.size(); ++o) truths[o] = std::move(placed.truth[o]);  // tilted with the anatomy
           }
         } catch (const InputError& e) {
           scan_error = e.what();
         }
 
+        std::vector<std::unique_ptr<OrganData>> data;
+        std::vector<OrganData*> data_ptrs;
+        for (std::size_t o = 0; o < scan.organs.size(); ++o) {
+          const OrganCase& organ = scan.organs[o];
+          const geo::Mesh* truth = organ.truth_path.empty() || !scan_error.empty() ? nullptr : &truths[o];
+          data.push_back(std::make_unique<OrganData>(labels, organ.label, scan.mask_path, truth));
+          data_ptrs.push_back(data.back().get());
+        }
+        std::map<std::string, HybridRuns> hybrid;  // by method name, made on first use
         std::size_t next = 0;
         for (std::size_t o = 0; o < scan.organs.size() && next < todo.size(); ++o) {
           const OrganCase& organ = scan.organs[o];
-          const geo::Mesh* truth = organ.truth_path.empty() || !scan_error.empty() ? nullptr : &truths[o];
-          OrganData data(labels, organ.label, scan.mask_path, truth);
+          OrganData& organ_data = *data[o];
           for (const MethodSpec& method : options.methods) {
             if (next >= todo.size() || todo[next].organ != organ.organ || todo[next].method != method.name) continue;
             OrganResult& row = todo[next];
             bool cacheable = true;
+            auto fail = [&](const std::string& error) {
+              row = OrganResult{};
+              row.scan = scan.id;
+              row.placement = unit.placement;
+              row.organ = organ.organ;
+              row.method = method.name;
+              row.error = error;
+            };
             if (!scan_error.empty()) {
               row.error = scan_error;
             } else {
               try {
-                MethodRun run = run_method(method, data, organ.organ, models, options.method);
-                row[Metric::seconds] = run.seconds + data.setup_seconds(method, models);
-                measure_surface(run.mesh, data.reference(), run.ls_before ? &*run.ls_before : nullptr, options.method.measure, row);
+                MethodRun run;
+                if (method.kind == MethodKind::hybrid) {
+                  auto h = hybrid.find(method.name);
+                  if (h == hybrid.end())
+                    h = hybrid.emplace(method.name, run_hybrid(method, labels, scan.organs, data_ptrs, scan.mask_path, models,
+                                                               options.method)).first;
+                  if (!h->second.runs[o]) throw InputError(h->second.errors[o]);
+                  run = std::move(*h->second.runs[o]);
+                } else {
+                  run = run_method(method, organ_data, organ.organ, models, options.method);
+                }
+                row[Metric::seconds] = run.seconds + organ_data.setup_seconds(method, models);
+                measure_surface(run.mesh, organ_data.reference(), run.ls_before ? &*run.ls_before : nullptr,
+                                options.method.measure, row);
                 row.curve = std::move(run.curve);
                 if (wants_tets(options, method, unit.scan, unit.placement)) measure_tets(run.mesh, options.tet_settings, row);
               } catch (const InputError& e) {
-                row = OrganResult{};
-                row.scan = scan.id;
-                row.placement = unit.placement;
-                row.organ = organ.organ;
-                row.method = method.name;
-                row.error = e.what();
+                fail(e.what());
               } catch (const std::exception& e) {
-                const std::string what = e.what();
-                row = OrganResult{};
-                row.scan = scan.id;
-                row.placement = unit.placement;
-                row.organ = organ.organ;
-                row.method = method.name;
-                row.error = "internal: " + what;
+                fail(std::string("internal: ") + e.what());
                 cacheable = false;
               }
             }

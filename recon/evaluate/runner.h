@@ -24,14 +24,18 @@ namespace pm::eval {
 struct EvaluateOptions {
   std::vector<MethodSpec> methods;
   MethodOptions method;     // fit options, curves, measure options
-  int placements = 1;       // >= 1; placements > 0 need every organ's true surface
-  std::uint64_t seed = 0;   // placements' phases
+  // Slice placements (recon/phantom/placement.h): 0 is the scan's own label map; k > 0 re-rasterises
+  // the scan's true surfaces with phantom::placement(k, placements, max_tilt_deg, seed) (slice
+  // phase k / placements, a random tilt), which needs every organ's true surface.
+  int placements = 1;
+  double max_tilt_deg = 10.0;
+  std::uint64_t seed = 0;
   TetSettings tet_settings = TetSettings::paper;
   // Tetrahedral meshes (Table 3) of the methods named in tet_methods, on the first tet_scans
   // scans at placement 0 (-1: every scan; 0: none). Gmsh runs one mesh at a time in a process
   // and the smoothed marching-cubes surfaces give 10^5-10^6 tets, hence the subset.
   int tet_scans = 3;
-  std::vector<std::string> tet_methods = {"laplacian", "taubin", "hc", "cold", "network", "hot"};
+  std::vector<std::string> tet_methods = {"laplacian", "taubin", "hc", "wsinc", "cold", "network", "hybrid"};
   std::string cache_dir;    // "" : no cache
 };
 

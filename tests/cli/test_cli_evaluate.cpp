@@ -58,18 +58,18 @@ TEST_CASE("pelvimesh evaluate --quick: every table and figure, resumable, bad in
   const auto r = run_cli(command);
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
-  CHECK(r.out.find("33 rows (33 computed, 0 cached, 0 failed)") != std::string::npos);  // 3 organs x 11 methods
+  CHECK(r.out.find("39 rows (39 computed, 0 cached, 0 failed)") != std::string::npos);  // 3 organs x 13 methods
   for (const char* f : {"tables.md", "cases.csv", "summary.json", "fig6_dsc.svg", "fig6_distance.svg", "box_distance.svg",
                         "box_native_dsc.svg"})
     CHECK(fs::exists(out / f));
   const std::string tables = read_text(out / "tables.md");
   for (const char* heading : {"## Table 1", "### bladder: fidelity", "### rectum: quality", "## Table 2", "paper: GeoConv",
                               "## Table 3", "### Mean of 10 worst elements", "paper: Humphrey", "## Fig. 5",
-                              "two-stage (network)", "## Fig. 6", "| hot |", "paired t-test against **hot**"})
+                              "two-stage (network)", "## Fig. 6", "| hybrid |", "paired t-test against **hybrid**"})
     CHECK_MESSAGE(tables.find(heading) != std::string::npos, heading);
   CHECK(tables.find("Not run") == std::string::npos);
   const std::string csv = read_text(out / "cases.csv");
-  CHECK(count_lines(csv) == 1 + 33);
+  CHECK(count_lines(csv) == 1 + 39);
   // Fig. 6: a mean line per organ and start (cold, hot).
   const test::XmlElement fig = test::parse_xml(read_text(out / "fig6_dsc.svg"));
   CHECK(fig.find_all("polyline").size() == 6);
@@ -78,12 +78,12 @@ TEST_CASE("pelvimesh evaluate --quick: every table and figure, resumable, bad in
   // A rerun takes every row from the cache and writes the same cases.csv.
   const auto again = run_cli(command);
   CHECK(again.exit_code == 0);
-  CHECK(again.out.find("33 rows (0 computed, 33 cached, 0 failed)") != std::string::npos);
+  CHECK(again.out.find("39 rows (0 computed, 39 cached, 0 failed)") != std::string::npos);
   CHECK(read_text(out / "cases.csv") == csv);
-  // Another option recomputes only the rows it changes (the cold fit and the hot refinement).
-  const auto changed = run_cli(command + " --iterations 40");
+  // Another option recomputes only the rows it changes: --hybrid-iterations the 3 hybrid rows.
+  const auto changed = run_cli(command + " --hybrid-iterations 10");
   CHECK(changed.exit_code == 0);
-  CHECK(changed.out.find("33 rows (6 computed, 27 cached, 0 failed)") != std::string::npos);
+  CHECK(changed.out.find("39 rows (3 computed, 36 cached, 0 failed)") != std::string::npos);
 
   // Usage errors (exit 2) and bad input (exit 1) leave nothing behind.
   const fs::path fresh = root / "fresh";
@@ -96,7 +96,6 @@ TEST_CASE("pelvimesh evaluate --quick: every table and figure, resumable, bad in
   refused(cohort.string(), 2);  // no --out-dir
   refused(cohort.string() + " --out-dir " + fresh.string() + " --placements 0", 2);
   refused(cohort.string() + " --out-dir " + fresh.string() + " --methods mc,bogus", 2);
-  refused(cohort.string() + " --out-dir " + fresh.string() + " --methods network", 2);  // needs --model
   refused(cohort.string() + " --out-dir " + fresh.string() + " --ablation mc=" + m, 2);
   refused(cohort.string() + " --out-dir " + fresh.string() + " --split val", 1);  // 5 subjects: no val split
   refused((root / "nothing").string() + " --out-dir " + fresh.string(), 1);

@@ -22,7 +22,8 @@ eval::Models load_models(const test::EvalFixture& f) {
 
 eval::EvaluateOptions quick_options(const std::string& cache) {
   eval::EvaluateOptions o;
-  o.methods = eval::select_methods("mc,laplacian,interp,cold,network,hot", true, {});
+  o.methods = eval::select_methods("mc,laplacian,interp,cold,network,hybrid,hot", true, {});
+  o.method.hybrid_iterations = 10;
   o.method = test::quick_method_options();
   o.tet_scans = 1;
   o.tet_methods = {"laplacian", "cold"};
@@ -58,14 +59,14 @@ TEST_CASE("evaluation runner: every organ x method, a failing organ reported, ca
   std::vector<int> done;
   const eval::Evaluation first = eval::run_evaluation(cases, models, options, [&](const eval::Progress& p) {
     done.push_back(p.done);
-    CHECK(p.total == 18);
+    CHECK(p.total == 21);
   });
-  REQUIRE(first.rows.size() == 18);  // 3 organs x 6 methods
-  CHECK(done.size() == 18);
-  CHECK(done.back() == 18);
-  CHECK(first.computed == 18);
+  REQUIRE(first.rows.size() == 21);  // 3 organs x 7 methods
+  CHECK(done.size() == 21);
+  CHECK(done.back() == 21);
+  CHECK(first.computed == 21);
   CHECK(first.cached == 0);
-  CHECK(first.failed == 6);  // the absent label, every method
+  CHECK(first.failed == 7);  // the absent label, every method (the hybrid of the other two ran)
   for (const eval::OrganResult& r : first.rows) {
     INFO(r.organ << " " << r.method << " " << r.error);
     if (r.organ == "rectum") {
@@ -106,10 +107,12 @@ TEST_CASE("evaluation runner: every organ x method, a failing organ reported, ca
   CHECK(row(first, "bladder", "hot").curve.size() >= 5);
   CHECK(row(first, "uterus", "cold").curve.empty());  // no truth, no curve
   CHECK(row(first, "bladder", "network")[eval::Metric::vertices] == 642);
+  CHECK(row(first, "uterus", "hybrid")[eval::Metric::vertices] == 642);
+  CHECK(row(first, "rectum", "hybrid").error.find("label") != std::string::npos);
 
   {  // a rerun takes every row from the cache, the same rows
     const eval::Evaluation again = eval::run_evaluation(cases, models, options);
-    CHECK(again.cached == 18);
+    CHECK(again.cached == 21);
     CHECK(again.computed == 0);
     CHECK(eval::serialize(again.rows[3]) == eval::serialize(first.rows[3]));
     CHECK(without_times(again.rows) == without_times(first.rows));
@@ -131,7 +134,7 @@ TEST_CASE("evaluation runner: every organ x method, a failing organ reported, ca
     changed.method.fit.iterations = 30;
     const eval::Evaluation again = eval::run_evaluation(cases, models, changed);
     CHECK(again.computed == 6);  // cold, hot x 3 organs
-    CHECK(again.cached == 12);
+    CHECK(again.cached == 15);
     CHECK(row(again, "bladder", "cold").curve.back().iteration == 30);
   }
   {  // one thread, no cache: the same rows
