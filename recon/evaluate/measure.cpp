@@ -1,5 +1,6 @@
 #include "recon/evaluate/measure.h"
 
+#include <algorithm>
 #include <chrono>
 
 #include "common/error.h"
@@ -66,9 +67,10 @@ const char* tet_settings_name(TetSettings settings) {
   return settings == TetSettings::paper ? "paper" : "pipeline";
 }
 
-tetra::TetraOptions tetra_options(TetSettings settings) {
+tetra::TetraOptions tetra_options(TetSettings settings, const geo::Mesh& surface) {
   tetra::TetraOptions o;
   o.algorithm = tetra::TetAlgorithm::delaunay;
+  o.max_delaunay_iterations = static_cast<int>(std::min<Eigen::Index>(100'000'000, std::max<Eigen::Index>(10'000, 10 * surface.V.rows())));
   if (settings == TetSettings::paper) {
     o.prepare_surfaces = false;
     o.improve = false;  // Gmsh's own optimiser then runs (tet_mesh.h)
@@ -79,7 +81,7 @@ tetra::TetraOptions tetra_options(TetSettings settings) {
 void measure_tets(const geo::Mesh& mesh, TetSettings settings, OrganResult& r) {
   const auto t0 = std::chrono::steady_clock::now();
   try {
-    const tetra::TetMesh tets = tetra::tetrahedralize({mesh}, tetra_options(settings));
+    const tetra::TetMesh tets = tetra::tetrahedralize({mesh}, tetra_options(settings, mesh));
     const tetra::QualityReport q = tetra::quality_report(tets);
     r[Metric::tets] = q.num_tets;
     r[Metric::tets_inverted] = q.inverted;

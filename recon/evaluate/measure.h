@@ -44,9 +44,12 @@ CurvePoint measure_curve_point(int iteration, const geo::Mesh& mesh, const Refer
 // The tetrahedral meshing of every method's surface, with the same settings for all:
 //   paper     Gmsh Delaunay on the surface as given, Gmsh's own optimiser (the paper's Table 3)
 //   pipeline  pelvimesh tetra's defaults: isotropic surface remeshing first, our tet improvement
+// Both cap Gmsh's Delaunay refinement at max(10^4, 10 x the surface's vertices) iterations
+// (gmsh_session.h: without a cap Gmsh 4.8.4 never finished on some Laplacian-smoothed
+// marching-cubes surfaces; a converging refinement needs about one iteration per point).
 enum class TetSettings { paper, pipeline };
 const char* tet_settings_name(TetSettings settings);
-tetra::TetraOptions tetra_options(TetSettings settings);
+tetra::TetraOptions tetra_options(TetSettings settings, const geo::Mesh& surface);
 
 // Fills tets, tets_inverted, the lowest SICN / SIGE / gamma and the means of their 10 worst, and
 // tet_seconds; on a failure (a surface Gmsh cannot mesh: self-intersecting, open) sets tet_error.

@@ -138,6 +138,7 @@ TetMesh gmsh_mesh_volumes(const std::vector<geo::Mesh>& surfaces, const GmshMesh
   if (options.algorithm_3d != 1 && options.algorithm_3d != 10)
     throw InputError("tetrahedralize: algorithm must be 1 (Delaunay) or 10 (HXT)");
   if (!(options.element_size >= 0.0)) throw InputError("tetrahedralize: element size must be >= 0");
+  if (options.max_delaunay_iterations < 0) throw InputError("tetrahedralize: the Delaunay iteration cap must be >= 0");
   if (!(options.optimize_threshold >= 0.0 && options.optimize_threshold <= 1.0) || options.extra_passes < 0)
     throw InputError("tetrahedralize: optimise threshold must be in [0, 1] and extra passes >= 0");
   TetMesh out;
@@ -154,6 +155,7 @@ TetMesh gmsh_mesh_volumes(const std::vector<geo::Mesh>& surfaces, const GmshMesh
     else gmsh::option::setNumber("Mesh.MeshSizeMax", 1e22);
     gmsh::option::setNumber("Mesh.Optimize", options.optimize ? 1 : 0);
     gmsh::option::setNumber("Mesh.OptimizeThreshold", options.optimize_threshold);
+    gmsh::option::setNumber("Mesh.MaxIterDelaunay3D", options.max_delaunay_iterations);
     gmsh::model::mesh::generate(3);
     for (int pass = 0; pass < options.extra_passes; ++pass) {
       gmsh::model::mesh::optimize("", false, 1);

@@ -23,6 +23,12 @@ struct GmshMeshOptions {
   bool optimize = true;             // Mesh.Optimize: Gmsh's default optimiser after Delaunay/HXT
   double optimize_threshold = 0.3;  // Mesh.OptimizeThreshold: tets below this gamma are optimised
   int extra_passes = 0;             // further passes of Gmsh's default optimiser, then Relocate3D
+  // Mesh.MaxIterDelaunay3D: a cap on the point-insertion iterations of Delaunay refinement
+  // (0: Gmsh's default, none). Gmsh 4.8.4 can loop without end on surfaces with sliver-like
+  // triangles (a Laplacian-smoothed marching-cubes bladder: 495 000 iterations, 14 500 points
+  // kept, 480 000 insertions rejected, still going); a converging refinement needs about one
+  // iteration per point it creates (a 2562-vertex fit: 3 500).
+  int max_delaunay_iterations = 0;
   bool verbose = false;
 };
 

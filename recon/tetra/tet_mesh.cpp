@@ -122,6 +122,7 @@ TetMesh tetrahedralize(const std::vector<geo::Mesh>& input, const TetraOptions& 
   g.optimize = options.gmsh_optimize || !options.improve;
   g.optimize_threshold = options.optimize_threshold;
   g.extra_passes = options.extra_passes;
+  g.max_delaunay_iterations = options.max_delaunay_iterations;
   t0 = Clock::now();
   TetMesh mesh = gmsh_mesh_volumes(surfaces, g);
   out_log.seconds_gmsh = since(t0);

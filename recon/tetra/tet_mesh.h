@@ -42,6 +42,7 @@ struct TetraOptions {
   bool gmsh_optimize = false;
   double optimize_threshold = 0.3;  // Gmsh optimises tets whose gamma is below this (0..1)
   int extra_passes = 0;             // extra Gmsh optimiser + Relocate3D passes after meshing
+  int max_delaunay_iterations = 0;  // Gmsh's Mesh.MaxIterDelaunay3D (gmsh_session.h); 0: no cap
   std::vector<std::string> names;  // one per surface; empty: "organ_1", "organ_2", ...
   bool verbose = false;             // Gmsh console output on stdout
   bool prepare_surfaces = true;     // surface_prep.h on every surface before Gmsh

@@ -169,6 +169,26 @@ TEST_CASE("tetrahedralize: element size and HXT") {
   CHECK(tet_volume_sum(h) == doctest::Approx(tet_volume_sum(coarse)).epsilon(1e-9));
 }
 
+TEST_CASE("tetrahedralize: the Delaunay iteration cap reaches Gmsh (fewer interior nodes), a negative cap is refused") {
+  const geo::Mesh s = sphere(3, 10.0, {0, 0, 0});
+  TetraOptions as_given;  // no surface remeshing, no tet improvement: the nodes are Gmsh's
+  as_given.prepare_surfaces = false;
+  as_given.improve = false;
+  const TetMesh free_run = tetrahedralize({s}, as_given);
+  TetraOptions capped = as_given;
+  capped.max_delaunay_iterations = 1;
+  const TetMesh stopped = tetrahedralize({s}, capped);
+  MESSAGE("nodes: no cap " << free_run.V.rows() << ", cap 1 " << stopped.V.rows() << " (surface " << s.V.rows() << ")");
+  REQUIRE(free_run.V.rows() > s.V.rows() + 10);  // the refinement inserts interior points...
+  CHECK(stopped.V.rows() < free_run.V.rows());   // ...and the cap stops it early
+  CHECK(stopped.V.rows() >= s.V.rows());
+  CHECK(quality_report(stopped).inverted == 0);
+  CHECK(tet_volume_sum(stopped) == doctest::Approx(tet_volume_sum(free_run)).epsilon(1e-9));
+  TetraOptions negative = as_given;
+  negative.max_delaunay_iterations = -1;
+  CHECK(error_of([&] { tetrahedralize({s}, negative); }).find("Delaunay iteration cap") != std::string::npos);
+}
+
 TEST_CASE("tetrahedralize: a self-intersecting surface is refused before Gmsh with the triangle ids") {
   geo::Mesh s = sphere(2, 10.0, {0, 0, 0});
   s.V.row(0) *= -1.5;  // pushed through the sphere and out of the other side
