@@ -7,10 +7,10 @@
 #include <filesystem>
 
 #include "common/file_io.h"
+#include "common/json.h"
 #include "geometry/io/nifti.h"
 #include "recon/phantom/mri_grid.h"
 #include "tests/support/phantom_files.h"
-#include "tests/support/read_json.h"
 #include "tests/support/run.h"
 
 namespace fs = std::filesystem;
@@ -39,7 +39,7 @@ TEST_CASE("pelvimesh phantom: writes a cohort, refuses to overwrite without --fo
   CHECK(r.exit_code == 0);
   CHECK(r.err.empty());  // not a terminal: no progress
   CHECK(pm::read_file(manifest.string()) == pm::read_file((dir / "cohort.json").string()));
-  CHECK(pm::test::read_json(manifest.string())["split_sizes"]["train"] == 2);
+  CHECK(pm::Json::read(manifest.string()).at("split_sizes").at("train").as_int() == 2);
   CHECK(fs::exists(dir / "P001/labels.nii.gz"));
   CHECK(fs::exists(dir / "P001/labels_clean.nii.gz"));
   CHECK(fs::exists(dir / "cohort.csv"));
@@ -89,17 +89,17 @@ TEST_CASE("pelvimesh rasterize --sagittal-mri: a phantom bladder keeps its volum
   const fs::path mask = dir / "bladder.nii.gz", json = dir / "volumes.json";
   const auto r = run_cli("rasterize " + stl + " --sagittal-mri --labels 14 --json " + json.string() + " -o " + mask.string());
   REQUIRE(r.exit_code == 0);
-  const auto volumes = pm::test::read_json(json.string());
-  CHECK(volumes["orientation"] == "PIL");
-  REQUIRE(volumes["meshes"].size() == 1);
-  const double mesh_ml = volumes["meshes"][0]["mesh_volume_ml"].get<double>();
+  const auto volumes = pm::Json::read(json.string());
+  CHECK(volumes.at("orientation").as_string() == "PIL");
+  REQUIRE(volumes.at("meshes").elements().size() == 1);
+  const double mesh_ml = volumes.at("meshes").elements()[0].at("mesh_volume_ml").as_number();
   CHECK(mesh_ml > 50.0);
   const pm::geo::LabelMap L = pm::geo::read_label_map(mask.string());
   const pm::phantom::SagittalMriOptions mri;
   CHECK(L.dims[0] == mri.matrix_i);
   CHECK(L.dims[1] == mri.matrix_j);
   const double ml = count_label(L, 14) * L.voxel_volume() / 1000.0;
-  CHECK(volumes["meshes"][0]["mask_volume_ml"].get<double>() == doctest::Approx(ml));
+  CHECK(volumes.at("meshes").elements()[0].at("mask_volume_ml").as_number() == doctest::Approx(ml));
   CHECK(ml == doctest::Approx(mesh_ml).epsilon(0.01));
   // Oblique grid, same volume within the same error; the output exists now: refused, then forced.
   CHECK(run_cli("rasterize " + stl + " --sagittal-mri --obliquity 5 --seed 1 -o " + mask.string()).exit_code == 1);

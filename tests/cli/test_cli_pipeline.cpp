@@ -10,10 +10,10 @@
 #include <fstream>
 #include <sstream>
 
+#include "common/json.h"
 #include "geometry/io/nifti.h"
 #include "recon/fit.h"
 #include "tests/support/phantom_files.h"
-#include "tests/support/read_json.h"
 #include "tests/support/run.h"
 
 using pm::test::run_cli;
@@ -61,11 +61,11 @@ TEST_CASE("info on a NIfTI label map and on a mesh") {
                    std::to_string(labels.dims[2])) != std::string::npos);
   CHECK(r.out.find("PIL") != std::string::npos);  // the phantom's sagittal grid
   CHECK(r.out.find("1: " + std::to_string(bladder_voxels) + " voxels") != std::string::npos);
-  const auto info = pm::test::read_json(dir / "info.json");
-  REQUIRE(info.size() == 1);
-  CHECK(info[0]["orientation"] == "PIL");
-  CHECK(info[0]["labels"].size() == 3);
-  CHECK(info[0]["labels"][0]["voxels"] == bladder_voxels);
+  const pm::Json info = pm::Json::read(dir / "info.json");
+  REQUIRE(info.elements().size() == 1);
+  CHECK(info.elements()[0].at("orientation").as_string() == "PIL");
+  CHECK(info.elements()[0].at("labels").elements().size() == 3);
+  CHECK(info.elements()[0].at("labels").elements()[0].at("voxels").as_int() == bladder_voxels);
   auto m = run_cli("info " + phantom.bladder);
   CHECK(m.exit_code == 0);
   CHECK(m.out.find("genus 0") != std::string::npos);
@@ -87,10 +87,10 @@ TEST_CASE("surface writes an FE-ready mesh; bad input exits 1 with one line and 
   CHECK(ok.exit_code == 0);
   CHECK(ok.out.find("FE-ready") != std::string::npos);
   CHECK(fs::exists(dir / "p.stl"));
-  const auto summary = pm::test::read_json(dir / "p.json");
-  CHECK(summary["fe_ready"] == true);
-  CHECK(summary["smooth"] == "taubin");
-  CHECK(summary["native_dsc"].get<double>() > 0.95);
+  const auto summary = pm::Json::read(dir / "p.json");
+  CHECK(summary.at("fe_ready").as_bool());
+  CHECK(summary.at("smooth").as_string() == "taubin");
+  CHECK(summary.at("native_dsc").as_number() > 0.95);
   // The output exists now: refused without --force, replaced with it.
   CHECK(run_cli("surface " + mask + " --label 2 -o " + (dir / "p.stl")).exit_code == 1);
   CHECK(run_cli("surface " + mask + " --label 2 -o " + (dir / "p.stl") + " --force").exit_code == 0);
@@ -127,21 +127,22 @@ TEST_CASE("fit: usage errors, and a short run whose JSON summary and convergence
   REQUIRE(r.exit_code == 0);
   CHECK(fs::exists(dir / "fit.stl"));
 
-  const auto summary = pm::test::read_json(dir / "fit.json");
-  CHECK(summary["input"] == mask);
-  REQUIRE(summary["organs"].size() == 1);
-  const auto& organ = summary["organs"][0];
-  CHECK(organ["organ"] == "label2");
-  CHECK(organ["labels"] == nlohmann::json::array({2}));
-  CHECK(organ["output"] == dir / "fit.stl");
-  CHECK(organ["iterations"] == 60);
-  CHECK(organ["vertices"] == 642);  // level 3
-  CHECK(organ["faces"] == 1280);
-  CHECK(organ["fe_ready"] == true);
-  CHECK(organ["self_intersections"] == 0);
-  CHECK(organ["native_dsc"].get<double>() > 0.8);
-  CHECK(organ["native_dsc"].get<double>() <= 1.0);
-  CHECK(organ["volume_ml"].get<double>() == doctest::Approx(organ["mask_volume_ml"].get<double>()).epsilon(0.15));
+  const auto summary = pm::Json::read(dir / "fit.json");
+  CHECK(summary.at("input").as_string() == mask);
+  REQUIRE(summary.at("organs").elements().size() == 1);
+  const pm::Json& organ = summary.at("organs").elements()[0];
+  CHECK(organ.at("organ").as_string() == "label2");
+  REQUIRE(organ.at("labels").elements().size() == 1);
+  CHECK(organ.at("labels").elements()[0].as_int() == 2);
+  CHECK(organ.at("output").as_string() == dir / "fit.stl");
+  CHECK(organ.at("iterations").as_int() == 60);
+  CHECK(organ.at("vertices").as_int() == 642);  // level 3
+  CHECK(organ.at("faces").as_int() == 1280);
+  CHECK(organ.at("fe_ready").as_bool());
+  CHECK(organ.at("self_intersections").as_int() == 0);
+  CHECK(organ.at("native_dsc").as_number() > 0.8);
+  CHECK(organ.at("native_dsc").as_number() <= 1.0);
+  CHECK(organ.at("volume_ml").as_number() == doctest::Approx(organ.at("mask_volume_ml").as_number()).epsilon(0.15));
 
   // The log: header, a row every 20 iterations, then the output's row (iteration 60).
   const auto rows = read_csv(dir / "log.csv");
@@ -164,9 +165,9 @@ TEST_CASE("fit: usage errors, and a short run whose JSON summary and convergence
   }
   // The last row is the output's: the JSON's loss, chamfer and DSC; the fit improved on its start.
   const auto& last = rows.back();
-  CHECK(std::stod(last[2]) == doctest::Approx(organ["final_loss"].get<double>()).epsilon(1e-6));
-  CHECK(std::stod(last[3]) == doctest::Approx(organ["final_chamfer"].get<double>()).epsilon(1e-6));
-  CHECK(std::stod(last[7]) == doctest::Approx(organ["native_dsc"].get<double>()).epsilon(1e-5));
+  CHECK(std::stod(last[2]) == doctest::Approx(organ.at("final_loss").as_number()).epsilon(1e-6));
+  CHECK(std::stod(last[3]) == doctest::Approx(organ.at("final_chamfer").as_number()).epsilon(1e-6));
+  CHECK(std::stod(last[7]) == doctest::Approx(organ.at("native_dsc").as_number()).epsilon(1e-5));
   CHECK(std::stod(last[2]) < std::stod(rows[1][2]));
   CHECK(std::stod(last[7]) > std::stod(rows[1][7]));
 }

@@ -9,9 +9,9 @@
 #include <filesystem>
 
 #include "common/file_io.h"
+#include "common/json.h"
 #include "nn/model/template_hierarchy.h"
 #include "recon/hot_start.h"
-#include "tests/support/read_json.h"
 #include "tests/support/run.h"
 #include "tests/support/snapshot.h"
 
@@ -57,19 +57,19 @@ TEST_CASE("reconstruct: a patient's organs, surfaces + tets + JSON, reproducible
   REQUIRE(r.exit_code == 0);
   for (const char* organ : {"bladder", "uterus", "rectum"}) CHECK(fs::exists(f / (std::string("out/") + organ + ".stl")));
   CHECK(fs::exists(f / "out/model.msh"));
-  const auto j = pm::test::read_json(f / "s.json");
-  CHECK(j["fe_ready"] == true);
-  CHECK(j["model"]["name"] == "test");
-  CHECK(j["model"]["checksum"].get<std::string>().size() == 16);
-  REQUIRE(j["organs"].size() == 3);
-  for (const auto& o : j["organs"]) {
-    CHECK(o["iterations"] == 100);
-    CHECK(o["surface"]["fe_ready"] == true);
-    CHECK(o["surface"]["native_dsc"].get<double>() > 0.95);
-    CHECK(o["seconds"]["network"].get<double>() > 0);
+  const pm::Json j = pm::Json::read(f / "s.json");
+  CHECK(j.at("fe_ready").as_bool());
+  CHECK(j.at("model").at("name").as_string() == "test");
+  CHECK(j.at("model").at("checksum").as_string().size() == 16);
+  REQUIRE(j.at("organs").elements().size() == 3);
+  for (const pm::Json& o : j.at("organs").elements()) {
+    CHECK(o.at("iterations").as_int() == 100);
+    CHECK(o.at("surface").at("fe_ready").as_bool());
+    CHECK(o.at("surface").at("native_dsc").as_number() > 0.95);
+    CHECK(o.at("seconds").at("network").as_number() > 0);
   }
-  CHECK(j["tetra"]["tets"].get<int>() > 1000);
-  CHECK(j["tetra"]["inverted"] == 0);
+  CHECK(j.at("tetra").at("tets").as_int() > 1000);
+  CHECK(j.at("tetra").at("inverted").as_int() == 0);
   const pm::Bytes log = pm::read_file(f / "log.csv");
   CHECK(std::string(log.begin(), log.end()).rfind("organ,iteration,", 0) == 0);
 
