@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -62,10 +63,11 @@ std::vector<std::pair<std::string, std::string>> parse_ablations(const std::stri
   return out;
 }
 
-phantom::Split parse_split(const std::string& s) {
-  if (s == "test") return phantom::Split::test;
-  if (s == "val") return phantom::Split::val;
-  if (s == "train") return phantom::Split::train;
+std::optional<recon::train::Split> parse_split(const std::string& s) {
+  if (s.empty()) return std::nullopt;
+  if (s == "test") return recon::train::Split::test;
+  if (s == "val") return recon::train::Split::val;
+  if (s == "train") return recon::train::Split::train;
   throw UsageError("--split: expected test, val or train, got '" + s + "'");
 }
 
@@ -82,7 +84,7 @@ int run_evaluate(int argc, char** argv) {
     bool quick = false;
     for (int a = 2; a < argc; ++a) quick = quick || std::string(argv[a]) == "--quick";
     std::vector<std::string> inputs;
-    std::string out_dir, model_path, ablation_text, methods_text, split_text = "test", tet_settings_text = "paper";
+    std::string out_dir, model_path, ablation_text, methods_text, split_text, tet_settings_text = "paper";
     int placements = 1, threads = 0, tet_scans = 3;
     std::uint64_t seed = 0;
     bool force = false;
@@ -100,7 +102,7 @@ int run_evaluate(int argc, char** argv) {
     }
     ArgParser args("evaluate",
                    "Reproduces the paper's tables and figures on cases whose true surfaces are known: every organ of\n"
-                   "a phantom cohort's test split (or of a manifest CSV mask,label,organ[,truth_surface]) reconstructed\n"
+                   "a phantom cohort's test split (or of a manifest CSV mask,label,organ[,truth_surface][,split]) reconstructed\n"
                    "by each method (marching cubes, + Laplacian / Taubin / HC / windowed sinc, slice interpolation, the\n"
                    "cold fit, the network alone, the hybrid, the hot-start refinement, ablation models) and measured (CD, DSC, NC, LS, ELC,\n"
                    "normalised scores; distance and HD95 to the truth; native DSC; self-intersections; tet quality).\n"
@@ -117,7 +119,7 @@ int run_evaluate(int argc, char** argv) {
                 "(default: all available)", &methods_text);
     args.option("placements", 0, "K", "slice placements per scan: the label map, then K-1 re-rasterisations of the true "
                 "surfaces at random slice phases", &placements);
-    args.option("split", 0, "NAME", "the cohort split evaluated: test, val or train", &split_text);
+    args.option("split", 0, "NAME", "the split evaluated: test, val or train (without it: a cohort's test split, every row of a manifest)", &split_text);
     args.option("iterations", 0, "N", "cold-fit iterations (and of the hot-start refinement `hot`)", &method.fit.iterations);
     args.option("hybrid-iterations", 0, "N", "refinement iterations of the hybrid (the paper's 100)", &method.hybrid_iterations);
     args.option("curve-every", 0, "K", "a Fig. 6 curve point every K iterations (0: no curves)", &method.curve_every);
@@ -140,7 +142,7 @@ int run_evaluate(int argc, char** argv) {
       throw UsageError("--hybrid-iterations must be in 0..100000");
     if (tet_scans < -1) throw UsageError("--tet-scans must be >= -1");
     if (threads < 0) throw UsageError("--threads must be >= 0");
-    const phantom::Split split = parse_split(split_text);
+    const std::optional<recon::train::Split> split = parse_split(split_text);
     const eval::TetSettings tet_settings = parse_tet_settings(tet_settings_text);
     const auto ablations = parse_ablations(ablation_text);
     std::vector<std::string> ablation_names;
@@ -166,8 +168,7 @@ int run_evaluate(int argc, char** argv) {
     outputs.directory(out_dir, "--out-dir");
     for (const std::string& name : eval::report_file_names()) outputs.file((fs::path(out_dir) / name).string(), "--out-dir");
 
-    const eval::CaseList cases = fs::is_directory(inputs[0]) ? eval::cases_from_cohort(inputs[0], split)
-                                                             : eval::cases_from_manifest(inputs[0]);
+    const eval::CaseList cases = eval::load_cases(inputs[0], split);
     eval::Models models;
     if (!model_path.empty()) models.main = std::make_unique<recon::TrainedModel>(recon::load_trained_model(model_path));
     for (const auto& [name, path] : ablations)
@@ -211,7 +212,7 @@ int run_evaluate(int argc, char** argv) {
     // The report.
     std::ostringstream description;
     description << "Input: `" << cases.source << "` (" << cases.scans.size() << " scans, " << cases.organ_count()
-                << " organs" << (fs::is_directory(inputs[0]) ? ", split " + split_text : std::string()) << "), "
+                << " organs" << (split ? ", split " + split_text : fs::is_directory(inputs[0]) ? std::string(", split test") : std::string()) << "), "
                 << placements << " slice placement(s); " << evaluation.rows.size() << " rows, " << evaluation.computed
                 << " computed and " << evaluation.cached << " from the cache, " << evaluation.failed << " failed.\n\n"
                 << "Command: `pelvimesh";

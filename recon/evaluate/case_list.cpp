@@ -3,31 +3,15 @@
 #include <cstring>
 #include <filesystem>
 #include <set>
-#include <sstream>
 
 #include "common/error.h"
-#include "common/file_io.h"
-#include "common/json.h"
 
 namespace pm::eval {
 
 namespace fs = std::filesystem;
+using recon::train::Split;
 
 namespace {
-
-std::string trim(const std::string& s) {
-  const std::size_t a = s.find_first_not_of(" \t\r");
-  if (a == std::string::npos) return "";
-  return s.substr(a, s.find_last_not_of(" \t\r") - a + 1);
-}
-
-std::vector<std::string> split_fields(const std::string& line) {
-  std::vector<std::string> fields;
-  std::stringstream in(line);
-  for (std::string f; std::getline(in, f, ',');) fields.push_back(trim(f));
-  if (!line.empty() && line.back() == ',') fields.push_back("");
-  return fields;
-}
 
 // A file stem without the NIfTI extensions ("P001_labels.nii.gz" -> "P001_labels").
 std::string scan_stem(const std::string& path) {
@@ -40,15 +24,6 @@ std::string scan_stem(const std::string& path) {
   return name;
 }
 
-void add_organ(Scan& scan, OrganCase organ, const std::string& where) {
-  for (const OrganCase& o : scan.organs) {
-    if (o.organ == organ.organ) throw InputError(where + ": organ '" + organ.organ + "' appears twice for " + scan.mask_path);
-    if (o.label == organ.label)
-      throw InputError(where + ": label " + std::to_string(organ.label) + " appears twice for " + scan.mask_path);
-  }
-  scan.organs.push_back(std::move(organ));
-}
-
 }  // namespace
 
 int CaseList::organ_count() const {
@@ -57,99 +32,41 @@ int CaseList::organ_count() const {
   return n;
 }
 
-CaseList cases_from_cohort(const std::string& dir, phantom::Split split) {
-  const std::string manifest = (fs::path(dir) / "cohort.json").string();
-  if (!fs::exists(manifest)) throw FileError(dir, "not a phantom cohort folder (no cohort.json)");
-  const Json j = Json::read(manifest);
+CaseList cases_from_training_set(const recon::train::TrainingSet& set, std::optional<Split> split, bool cohort) {
+  if (cohort && !split) split = Split::test;
   CaseList list;
-  list.source = dir;
-  try {
-    const Json& labels = j.at("labels");
-    for (const Json& c : j.at("cases").elements()) {
-      if (c.at("split").as_string() != phantom::split_name(split)) continue;
-      Scan scan;
-      scan.id = c.at("id").as_string();
-      const Json& files = c.at("files");
-      scan.mask_path = (fs::path(dir) / files.at("labels").as_string()).string();
-      for (const auto& [organ, label] : labels.items())
-        add_organ(scan, OrganCase{organ, static_cast<int>(label.as_int()), (fs::path(dir) / files.at(organ).as_string()).string()},
-                  manifest);
-      list.scans.push_back(std::move(scan));
-    }
-  } catch (const FileError&) {
-    throw;
-  } catch (const InputError& e) {
-    throw FileError(manifest, std::string("not a cohort manifest: ") + e.what());
-  }
-  if (list.scans.empty())
-    throw FileError(manifest, std::string("the cohort has no subject in its ") + phantom::split_name(split) + " split");
-  return list;
-}
-
-CaseList cases_from_manifest(const std::string& csv_path) {
-  const Bytes bytes = read_file(csv_path);
-  const std::string text(bytes.begin(), bytes.end());
-  const fs::path base = fs::path(csv_path).parent_path();
-  CaseList list;
-  list.source = csv_path;
-  std::stringstream in(text);
-  std::string line;
-  int line_number = 0;
-  bool header = false;
+  list.source = set.source;
   std::set<std::string> ids;
-  while (std::getline(in, line)) {
-    ++line_number;
-    const std::string where = csv_path + ":" + std::to_string(line_number);
-    const std::string t = trim(line);
-    if (t.empty() || t[0] == '#') continue;
-    if (t.find('"') != std::string::npos) throw InputError(where + ": quoted fields are not supported");
-    const std::vector<std::string> f = split_fields(t);
-    if (!header) {
-      if (f.size() < 3 || f.size() > 4 || f[0] != "mask" || f[1] != "label" || f[2] != "organ" ||
-          (f.size() == 4 && f[3] != "truth_surface"))
-        throw InputError(where + ": expected the header mask,label,organ[,truth_surface]");
-      header = true;
-      continue;
-    }
-    if (f.size() < 3 || f.size() > 4) throw InputError(where + ": expected 3 or 4 fields, got " + std::to_string(f.size()));
-    if (f[0].empty()) throw InputError(where + ": empty mask path");
-    int label = 0;
-    try {
-      std::size_t used = 0;
-      label = std::stoi(f[1], &used);
-      if (used != f[1].size()) throw std::invalid_argument("trailing");
-    } catch (const std::exception&) {
-      throw InputError(where + ": label '" + f[1] + "' is not an integer");
-    }
-    if (label < 1 || label > 32767) throw InputError(where + ": label " + f[1] + " is outside [1, 32767]");
-    if (f[2].empty()) throw InputError(where + ": empty organ name");
-    const std::string mask = (base / f[0]).string();
-    const std::string truth = f.size() == 4 && !f[3].empty() ? (base / f[3]).string() : std::string();
-    if (!fs::exists(mask)) throw FileError(mask, std::string("no such file (") + where + ")");
-    if (!truth.empty() && !fs::exists(truth)) throw FileError(truth, std::string("no such file (") + where + ")");
+  for (const recon::train::TrainingCase& c : set.cases) {
+    if (split && c.split != *split) continue;
     Scan* scan = nullptr;
     for (Scan& s : list.scans)
-      if (s.mask_path == mask) scan = &s;
+      if (s.mask_path == c.mask) scan = &s;
     if (!scan) {
       Scan s;
-      s.mask_path = mask;
-      s.id = scan_stem(mask);
-      for (int k = 2; ids.count(s.id); ++k) s.id = scan_stem(mask) + "-" + std::to_string(k);
+      s.mask_path = c.mask;
+      const std::string base = cohort ? c.id.substr(0, c.id.find('/')) : scan_stem(c.mask);
+      s.id = base;
+      for (int k = 2; ids.count(s.id); ++k) s.id = base + "-" + std::to_string(k);
       ids.insert(s.id);
       list.scans.push_back(std::move(s));
       scan = &list.scans.back();
     }
-    add_organ(*scan, OrganCase{f[2], label, truth}, where);
+    for (const OrganCase& o : scan->organs) {
+      const std::string where = set.source + ": " + c.id + ": ";
+      if (o.organ == c.organ) throw InputError(where + "organ '" + c.organ + "' appears twice for " + c.mask);
+      if (o.label == c.label) throw InputError(where + "label " + std::to_string(c.label) + " appears twice for " + c.mask);
+    }
+    scan->organs.push_back(OrganCase{c.organ, c.label, c.truth});
   }
-  if (!header) throw InputError(csv_path + ": empty manifest (expected the header mask,label,organ[,truth_surface])");
-  if (list.scans.empty()) throw InputError(csv_path + ": the manifest lists no organ");
+  if (list.scans.empty())
+    throw FileError(set.source, split ? std::string("no case in its ") + recon::train::split_name(*split) + " split" : "no case");
   return list;
 }
 
-CaseList load_cases(const std::string& path) {
-  if (fs::is_directory(path)) return cases_from_cohort(path);
+CaseList load_cases(const std::string& path, std::optional<Split> split) {
   if (!fs::exists(path)) throw FileError(path, "no such file or folder");
-  return cases_from_manifest(path);
+  return cases_from_training_set(recon::train::read_training_set(path), split, fs::is_directory(path));
 }
 
 }  // namespace pm::eval

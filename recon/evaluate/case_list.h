@@ -1,24 +1,22 @@
-// What `pelvimesh evaluate` runs on: scans (one label map each) and the organs in them, from a
-// phantom cohort folder's split or from a manifest CSV.
+// What `pelvimesh evaluate` runs on: scans (one label map each) and the organs in them, grouped
+// from the organ cases that recon/train/training_set.h reads (the one reader of phantom cohort
+// folders and manifest CSVs `mask,label,organ[,truth_surface][,split]`; its errors name the file
+// and the line).
 //
-// Cohort folder (recon/phantom/cohort.h): DIR/cohort.json lists the subjects, their split, the
-// label map, the true surface of each organ and the organs' labels; the chosen split's subjects
-// become scans in manifest order, organs in the cohort's order (bladder, uterus, rectum).
-//
-// Manifest CSV: a header line `mask,label,organ[,truth_surface]`, then one row per organ; paths
-// are relative to the CSV's folder; rows naming the same mask are one scan (in order of first
-// appearance). No quoting: a field may not hold a comma or a quote. Blank lines and lines
-// starting with '#' are skipped.
-//
-// Errors are InputError / FileError naming the file (and the line for a bad row): a missing or
-// unreadable file, a bad header, a label that is not an integer in [1, 32767], an empty organ
-// name, the same organ or label twice in one scan, a split with no subject.
+// Which cases: `split` when given; without it, a cohort folder's test split and every row of a
+// manifest (a manifest without a split column has all its rows in train, training_set.h).
+// Grouping: cases naming the same label map are one scan, in order of first appearance; organs
+// in case order (a cohort: its "labels" order). Scan ids: the cohort's subject id; for a manifest
+// the mask's file stem ("a/P001.nii.gz" -> "P001"), "-2", "-3", ... appended to repeats.
+// Errors: InputError naming the source and the case when one scan names an organ or a label
+// twice; FileError when the chosen split has no case.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
-#include "recon/phantom/cohort.h"
+#include "recon/train/training_set.h"
 
 namespace pm::eval {
 
@@ -29,7 +27,7 @@ struct OrganCase {
 };
 
 struct Scan {
-  std::string id;         // unique in the list: the cohort's subject id, or the mask's file stem
+  std::string id;         // unique in the list
   std::string mask_path;  // label map (.nii / .nii.gz)
   std::vector<OrganCase> organs;
 };
@@ -40,9 +38,10 @@ struct CaseList {
   int organ_count() const;
 };
 
-CaseList cases_from_cohort(const std::string& dir, phantom::Split split = phantom::Split::test);
-CaseList cases_from_manifest(const std::string& csv_path);
-// A directory is read as a cohort (its test split), a file as a manifest.
-CaseList load_cases(const std::string& path);
+// Groups the cases of `set` (of `split`, or all of them) into scans.
+CaseList cases_from_training_set(const recon::train::TrainingSet& set, std::optional<recon::train::Split> split,
+                                 bool cohort);
+// Reads a cohort folder or a manifest (recon::train::read_training_set) and groups its cases.
+CaseList load_cases(const std::string& path, std::optional<recon::train::Split> split = std::nullopt);
 
 }  // namespace pm::eval

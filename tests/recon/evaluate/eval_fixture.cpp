@@ -43,8 +43,8 @@ EvalFixture::EvalFixture(const std::string& name)
   manifest = (dir / "cases.csv").string();
   std::ofstream(manifest) << "mask,label,organ,truth_surface\n"
                              "labels.nii.gz,1,bladder,a.stl\n"
-                             "labels.nii.gz,2,uterus\n"
-                             "labels.nii.gz,9,rectum\n";
+                             "labels.nii.gz,2,uterus,\n"
+                             "labels.nii.gz,9,rectum,\n";
   nn::ModelConfig config;
   config.num_organs = 4;
   config.point_width = config.template_width = 8;
