@@ -20,6 +20,7 @@ find_package(TBB REQUIRED)
 find_package(nanoflann REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)  # reading JSON, wrapped in common/json_read.cpp
+find_package(Boost 1.74 REQUIRED)  # header-only: Boost.Math (common/statistics.cpp)
 find_path(GMSH_INCLUDE_DIR gmsh.h REQUIRED)
 find_library(GMSH_LIBRARY gmsh REQUIRED)
 add_library(pelvimesh_gmsh_dep INTERFACE)
@@ -84,6 +85,9 @@ function(pelvimesh_library name)
 endfunction()
 
 pelvimesh_library(pelvimesh_common GLOBS common/*.cpp DEPENDS Eigen3::Eigen TBB::tbb ZLIB::ZLIB nlohmann_json::nlohmann_json)
+# Boost.Math is header-only and included by common/statistics.cpp alone: a private include path, so
+# that neither our headers nor the installed package depend on Boost.
+target_include_directories(pelvimesh_common SYSTEM PRIVATE ${Boost_INCLUDE_DIRS})
 if(PELVIMESH_NATIVE)  # the same instruction set in every program that includes our headers (Eigen's ABI)
   target_compile_options(pelvimesh_common PUBLIC -march=native -mno-avx512f)
 endif()

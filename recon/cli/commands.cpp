@@ -10,6 +10,7 @@ int run_tetra(int argc, char** argv);
 int run_demo(int argc, char** argv);
 int run_phantom(int argc, char** argv);
 int run_rasterize(int argc, char** argv);
+int run_evaluate(int argc, char** argv);
 int run_train(int argc, char** argv);
 
 const std::vector<Command>& commands() {
@@ -23,6 +24,7 @@ const std::vector<Command>& commands() {
       {"reconstruct", "the main job: hybrid reconstruction of a patient's organs (network hot start + refinement)",
        run_reconstruct},
       {"tetra", "fill closed organ surfaces with tetrahedra (Gmsh) and report element quality", run_tetra},
+      {"evaluate", "the paper's tables and figures with statistics, on phantoms or a manifest", run_evaluate},
       {"demo", "the main job on a generated phantom (or --input MASK): every method, checked, against the truth", run_demo},
   };
   return list;
