@@ -84,7 +84,7 @@ int run_evaluate(int argc, char** argv) {
     bool quick = false;
     for (int a = 2; a < argc; ++a) quick = quick || std::string(argv[a]) == "--quick";
     std::vector<std::string> inputs;
-    std::string out_dir, model_path, ablation_text, methods_text, split_text, tet_settings_text = "paper";
+    std::string out_dir, json_path, model_path, ablation_text, methods_text, split_text, tet_settings_text = "paper";
     int placements = 1, threads = 0, tet_scans = 3;
     std::uint64_t seed = 0;
     bool force = false;
@@ -128,6 +128,7 @@ int run_evaluate(int argc, char** argv) {
                 "remeshing and improvement)", &tet_settings_text);
     args.option("seed", 0, "S", "seed of the slice placements", &seed);
     args.option("threads", 0, "N", "worker threads (0: all cores)", &threads);
+    args.option("json", 0, "FILE", "a copy of DIR/summary.json written to FILE as well", &json_path);
     bool quick_flag = false;
     args.flag("quick", "a small preset of every phase (60 iterations, level-3 template, fewer samples; tets of the first\n"
               "scan's template methods only)",
@@ -167,6 +168,7 @@ int run_evaluate(int argc, char** argv) {
     OutputSet outputs(force || own_folder ? Overwrite::allow : Overwrite::refuse, input_files);
     outputs.directory(out_dir, "--out-dir");
     for (const std::string& name : eval::report_file_names()) outputs.file((fs::path(out_dir) / name).string(), "--out-dir");
+    if (!json_path.empty()) outputs.file(json_path, "--json", {".json"});
 
     const eval::CaseList cases = eval::load_cases(inputs[0], split);
     eval::Models models;
@@ -243,8 +245,10 @@ int run_evaluate(int argc, char** argv) {
     context.run["model"] = models.main ? models.main->name + " " + models.main->checksum : std::string();
     context.run["tet_settings"] = eval::tet_settings_name(tet_settings);
     context.run["tet_scans"] = tet_scans;
-    for (const eval::ReportFile& f : eval::report_files(evaluation.rows, context))
+    for (const eval::ReportFile& f : eval::report_files(evaluation.rows, context)) {
       outputs.write((fs::path(out_dir) / f.name).string(), f.content);
+      if (f.name == "summary.json" && !json_path.empty()) outputs.write(json_path, f.content);
+    }
     outputs.commit();
     std::printf("pelvimesh evaluate: %zu rows (%d computed, %d cached, %d failed) in %s -> %s/tables.md\n",
                 evaluation.rows.size(), evaluation.computed, evaluation.cached, evaluation.failed,

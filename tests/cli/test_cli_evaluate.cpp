@@ -75,11 +75,14 @@ TEST_CASE("pelvimesh evaluate --quick: every table and figure, resumable, bad in
   CHECK(fig.find_all("polyline").size() == 6);
   CHECK(test::parse_xml(read_text(out / "box_distance.svg")).find_all("rect").size() > 10);
 
-  // A rerun takes every row from the cache and writes the same cases.csv.
-  const auto again = run_cli(command);
+  // A rerun takes every row from the cache and writes the same cases.csv; --json FILE gets a copy
+  // of summary.json.
+  const fs::path json = root / "summary_copy.json";
+  const auto again = run_cli(command + " --json " + json.string());
   CHECK(again.exit_code == 0);
   CHECK(again.out.find("39 rows (0 computed, 39 cached, 0 failed)") != std::string::npos);
   CHECK(read_text(out / "cases.csv") == csv);
+  CHECK(read_text(json) == read_text(out / "summary.json"));
   // Another option recomputes only the rows it changes: --hybrid-iterations the 3 hybrid rows.
   const auto changed = run_cli(command + " --hybrid-iterations 10");
   CHECK(changed.exit_code == 0);
