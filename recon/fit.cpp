@@ -10,6 +10,7 @@
 #include "geometry/self_intersection.h"
 #include "geometry/untangle.h"
 #include "optim/optimizer.h"
+#include "optim/schedule.h"
 #include "recon/template_start.h"
 
 namespace pm::recon {
@@ -57,6 +58,8 @@ FitResult fit_template(const geo::Mesh& initial, const FitOptions& options, cons
                        const geo::MatX3d* start, const FitProgress& progress) {
   if (options.iterations < 0) throw InputError("fit: iterations must be >= 0");
   if (options.coarse_levels < 0) throw InputError("fit: coarse levels must be >= 0");
+  if (!(options.final_lr_factor > 0 && options.final_lr_factor <= 1))
+    throw InputError("fit: the final learning-rate factor must be in (0, 1]");
   const auto t0 = std::chrono::steady_clock::now();
   FitResult result;
   Rng rng(options.seed);
@@ -108,8 +111,16 @@ FitResult fit_template(const geo::Mesh& initial, const FitOptions& options, cons
     else
       sgd = std::make_unique<optim::Sgd<float>>(optim::ParameterList<float>{&V},
                                                 optim::SgdOptions{.lr = options.learning_rate, .momentum = options.momentum});
-    const int end = it + budget[static_cast<std::size_t>(level - first_level)];
+    const int begin = it, end = it + budget[static_cast<std::size_t>(level - first_level)];
+    const optim::CosineSchedule fine_rate{.base = options.learning_rate,
+                                          .min = options.learning_rate * options.final_lr_factor,
+                                          .total = std::max(1, end - begin - 1)};
+    const bool decay = level == options.template_level && options.final_lr_factor != 1.0;
     for (; it < end; ++it) {
+      if (decay) {
+        if (adam) adam->set_lr(fine_rate(it - begin));
+        else sgd->set_lr(fine_rate(it - begin));
+      }
       tape.clear();
       const optim::ObjectiveTerms terms = optim::evaluate_objective(tape.leaf(V), structure, target, options.objective, rng, workspace);
       V.zero_grad();

@@ -46,6 +46,9 @@ struct FitOptions {
   optim::ObjectiveOptions objective = default_fit_objective();
   Optimizer optimizer = Optimizer::adam;
   double learning_rate = 0.01;  // Adam; the PyTorch3D recipe uses SGD lr 1.0 momentum 0.9
+  // The fine level's rate decays (cosine, optim::CosineSchedule) from learning_rate to
+  // learning_rate x this over its iterations; 1: constant (the cold fit's default).
+  double final_lr_factor = 1.0;
   double momentum = 0.9;        // SGD only
   std::uint64_t seed = 0;
   int log_every = 0;            // > 0: record the terms (and DSC vs the mask) every k iterations

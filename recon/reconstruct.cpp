@@ -64,6 +64,7 @@ FitOptions hot_start_refinement(int iterations) {
   FitOptions o;
   o.iterations = iterations;
   o.coarse_levels = 0;  // ignored with a start; said for the reader
+  o.final_lr_factor = 0.1;  // docs/reconstruct.md: closer than a constant rate, measured
   return o;
 }
 

@@ -34,7 +34,8 @@ struct OrganRequest {
 };
 
 // The refinement from a hot start: the fit's options (its default objective and learning rate),
-// no coarse levels (a start replaces them).
+// no coarse levels (a start replaces them), the rate decaying (cosine) to 0.1 x over the
+// iterations (final_lr_factor; measured in docs/reconstruct.md).
 FitOptions hot_start_refinement(int iterations = 100);
 
 struct ReconstructOptions {

@@ -126,3 +126,32 @@ TEST_CASE("cold-start fit on real organs: closer to the true surface than marchi
     CHECK(report.fe_ready());
   }
 }
+
+TEST_CASE("fit: the fine level's learning rate decays to final_lr_factor x, so the last steps are that much shorter") {
+  const geo::Mask mask = ellipsoid_mask();
+  const recon::InitialSurface initial = recon::initial_surface(mask, "ellipsoid");
+  // The largest vertex move (mm) of the last step, from the iterations' surfaces.
+  const auto last_step = [&](double factor) {
+    recon::FitOptions o;
+    o.iterations = 60;
+    o.template_level = 3;
+    o.coarse_levels = 0;
+    o.untangle = false;
+    o.final_lr_factor = factor;
+    o.log_every = 1;
+    std::vector<geo::MatX3d> seen;
+    o.log_observer = [&](int, const geo::Mesh& world) { seen.push_back(world.V); };
+    const recon::FitResult fit = recon::fit_template(initial.mesh, o, &initial.mask);
+    CHECK(geo::check_mesh(fit.mesh).fe_ready());
+    REQUIRE(seen.size() >= 2);
+    return (seen[seen.size() - 1] - seen[seen.size() - 2]).cwiseAbs().maxCoeff();
+  };
+  const double constant = last_step(1.0), decayed = last_step(0.01);
+  CHECK(constant > 0);
+  CHECK(decayed < 0.1 * constant);
+  for (double bad : {0.0, -0.5, 1.5}) {
+    recon::FitOptions o;
+    o.final_lr_factor = bad;
+    CHECK_THROWS_AS(recon::fit_template(initial.mesh, o), InputError);
+  }
+}
