@@ -4,6 +4,8 @@
 //               what was expected; the CLI prints it on one line and exits 1.
 //   UsageError  an InputError that lies in the command line itself, whatever the files hold (an
 //               option out of range, two outputs on one path): the CLI exits 2.
+//   LimitError  an InputError for an input that asks for more work or memory than a bound
+//               allows (common/limits.h); it names the limit, so the CLI can say how to raise it.
 //   Internal invariants use PELVIMESH_ASSERT, which stays on in every build.
 //   Numerical outcomes (did not converge, poor quality) are data in a report, not errors.
 #pragma once
@@ -33,6 +35,15 @@ public:
 
 private:
   std::string file_, problem_;
+};
+
+class LimitError : public InputError {
+public:
+  LimitError(const std::string& message, std::string limit) : InputError(message), limit_(std::move(limit)) {}
+  const std::string& limit() const { return limit_; }  // e.g. "max_voxels"
+
+private:
+  std::string limit_;
 };
 
 class InternalError : public std::logic_error {

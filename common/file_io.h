@@ -20,8 +20,23 @@ Bytes read_file(const std::string& path);
 bool is_gzip(const Bytes& data);
 
 // Inflates a gzip stream (one or more members). Throws FileError naming `path` on corrupt or
-// truncated data, or when the inflated size would exceed `max_bytes`.
+// truncated data, or when the inflated size would exceed `max_bytes` (it stops there).
 Bytes gunzip(const Bytes& data, const std::string& path, std::uint64_t max_bytes = 1ULL << 34);
+
+// The first `limit` bytes of a file's content, inflated when it is gzip (detected by its magic
+// bytes, one or more members), read and inflated in chunks: the memory used is the bytes returned
+// plus a constant, however large the file or its inflated stream is (a gzip bomb stops at
+// `limit`). `more` says whether the content goes on past `limit` (one byte further is inflated to
+// know). Throws FileError naming `path` when it cannot be read, or on gzip data that is corrupt or
+// truncated before `limit`.
+struct Content {
+  Bytes bytes;
+  bool gzipped = false;
+  bool more = false;
+};
+Content read_content(const std::string& path, std::uint64_t limit);
+// The same over bytes already in memory (`path` only names them in errors).
+Content read_content(const Bytes& data, const std::string& path, std::uint64_t limit);
 
 // Compresses as a single gzip member; `level` 1..9 (6 = zlib's default).
 Bytes gzip(const Bytes& data, int level = 6);

@@ -1,0 +1,39 @@
+// Bounds on the work and memory one call accepts, so that no input (a hostile header, absurd
+// voxel sizes, a tiny element size) makes a run take minutes or gigabytes before it fails.
+//
+// Each bound is checked before the work starts, from what the input implies, and exceeding it
+// throws LimitError (common/error.h): one line naming the input, the amount and the limit, with
+// the limit's name in LimitError::limit(). The functions that check one take it in their options
+// struct (defaults below); the CLI raises it with the option of that name (--max-image-mb,
+// --max-voxels, --max-elements).
+//
+//   max_image_bytes  the size a NIfTI header declares (vox_offset + voxels x bytes per voxel):
+//                    1 GiB, e.g. 1024^3 uint8 voxels or a 512 x 512 x 1024 int32 CT label map.
+//   max_voxels       voxels of a volume a run builds beyond its inputs: the field of the slice
+//                    interpolation, the grid of a rasterised label map. 10^8 (the interpolated
+//                    field then takes 400 MB; a pelvic MRI organ needs ~10^6).
+//   max_elements     tetrahedra estimated from volume / size^3 before Gmsh, and triangles of a
+//                    remeshed surface estimated from area / length^2: 10^7.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+namespace pm {
+
+inline constexpr std::uint64_t default_max_image_bytes = std::uint64_t{1} << 30;
+inline constexpr double default_max_voxels = 1e8;
+inline constexpr double default_max_elements = 1e7;
+
+// The names LimitError::limit() reports.
+inline constexpr const char* limit_image_mb = "max-image-mb";
+inline constexpr const char* limit_voxels = "max-voxels";
+inline constexpr const char* limit_elements = "max-elements";
+
+// Throws LimitError("<what> <amount> <unit><detail>, above the limit of <limit> <unit>", name)
+// when amount > limit or amount is not finite; `what` names the input and the quantity, e.g.
+// "mask.nii.gz: the slice interpolation would build". Returns amount otherwise.
+double check_limit(double amount, double limit, const std::string& name, const std::string& what,
+                   const std::string& unit, const std::string& detail = "");
+
+}  // namespace pm
