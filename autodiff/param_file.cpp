@@ -86,8 +86,9 @@ void save_parameters(const std::string& path, const std::vector<const Parameter<
   write_file_atomic(path, out, overwrite);
 }
 
-ParameterFile read_parameter_file(const std::string& path) {
-  const Bytes data = read_file(path);
+ParameterFile read_parameter_file(const std::string& path) { return decode_parameter_file(read_file(path), path); }
+
+ParameterFile decode_parameter_file(const Bytes& data, const std::string& path) {
   if (data.size() < 8 + 4 + 4 + 4 + 4 || std::memcmp(data.data(), magic, 8) != 0) {
     if (data.size() >= 8 && std::memcmp(data.data(), magic, 8) == 0)
       throw FileError(path, "truncated parameter file");

@@ -33,6 +33,8 @@ void save_parameters(const std::string& path, const std::vector<const Parameter<
                      const std::string& metadata = "", Overwrite overwrite = Overwrite::allow);
 
 ParameterFile read_parameter_file(const std::string& path);
+// The same over a file's bytes already in memory (`path` only names it in errors).
+ParameterFile decode_parameter_file(const Bytes& data, const std::string& path);
 
 // Loads values into `params`, which must match the file exactly: same names (any order), same
 // shapes, nothing missing and nothing extra. Returns the metadata. On error nothing is modified.

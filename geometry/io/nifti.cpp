@@ -4,13 +4,18 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <limits>
+#include <map>
+#include <optional>
 #include <sstream>
 
 #include <Eigen/Dense>
 
 #include "common/error.h"
+#include "common/limits.h"
 #include "common/memory.h"
+#include "geometry/labels.h"
 
 namespace pm::geo {
 namespace {
@@ -64,17 +69,20 @@ std::string number(double v) {
 
 struct Parsed {
   NiftiInfo info;
-  Bytes bytes;  // the whole (inflated) file
+  Bytes bytes;  // the (inflated) file up to the end of the voxels
   std::array<int, 3> dims{};
 };
 
-Parsed parse(const std::string& path) {
+// Reads the first `limit` bytes of the content (common/file_io.h read_content).
+using Loader = std::function<Content(std::uint64_t limit)>;
+
+// The header from at most the first 540 bytes, then the file up to the end of the voxels only:
+// a file that goes on (trailing data, a gzip bomb) costs the declared size, no more.
+Parsed parse(const Loader& load, const std::string& path, const NiftiReadOptions& options, bool header_only) {
   Parsed p;
-  p.bytes = read_file(path);
-  if (is_gzip(p.bytes)) {
-    p.info.gzipped = true;
-    p.bytes = gunzip(p.bytes, path);
-  }
+  Content head = load(nifti2.size);
+  p.info.gzipped = head.gzipped;
+  p.bytes = std::move(head.bytes);
   const Bytes& b = p.bytes;
   NiftiInfo& info = p.info;
   if (b.size() < 4) throw FileError(path, "too short for a NIfTI header (" + std::to_string(b.size()) + " bytes)");
@@ -139,12 +147,14 @@ Parsed parse(const std::string& path) {
   const double vox_offset = L.wide ? static_cast<double>(r.get<std::int64_t>(L.vox_offset)) : real(L.vox_offset, 0);
   if (!std::isfinite(vox_offset) || vox_offset != std::floor(vox_offset) || vox_offset < L.size)
     throw FileError(path, "vox_offset " + number(vox_offset) + " is not an offset past the " + std::to_string(L.size) + "-byte header");
-  if (vox_offset > static_cast<double>(b.size()))
-    throw FileError(path, "vox_offset " + number(vox_offset) + " is past the end of the data (" + std::to_string(b.size()) + " bytes)");
+  if (vox_offset > 1e15) throw FileError(path, "vox_offset " + number(vox_offset) + " is past any plausible end of file");
   info.vox_offset = static_cast<std::int64_t>(vox_offset);
   const std::uint64_t needed = static_cast<std::uint64_t>(info.vox_offset) + static_cast<std::uint64_t>(voxels) * voxel_bytes;
-  if (needed > b.size())
-    throw FileError(path, "data too short: " + std::to_string(b.size()) + " bytes, the header needs " + std::to_string(needed));
+  check_limit(static_cast<double>(needed) / (1 << 20), static_cast<double>(options.max_bytes) / (1 << 20),
+              limit_image_mb, path + ": the header declares", "MiB",
+              " (vox_offset " + std::to_string(info.vox_offset) + " + " + std::to_string(info.dim[0]) + " x " +
+                  std::to_string(info.dim[1]) + " x " + std::to_string(info.dim[2]) + " voxels of " +
+                  std::to_string(voxel_bytes) + (voxel_bytes == 1 ? " byte)" : " bytes)"));
 
   info.scl_slope = real(L.scl_slope, 0);
   info.scl_inter = real(L.scl_inter, 0);
@@ -184,6 +194,17 @@ Parsed parse(const std::string& path) {
   if (!A.allFinite() || !(std::abs(det) > 1e-12))
     throw FileError(path, "singular or non-finite voxel-to-world affine");
   info.orientation = orientation_code(A);
+  if (header_only) return p;
+
+  Content all = load(needed);
+  p.bytes = std::move(all.bytes);
+  info.trailing_data = all.more;
+  if (p.bytes.size() < static_cast<std::uint64_t>(info.vox_offset))
+    throw FileError(path, "vox_offset " + number(vox_offset) + " is past the end of the data (" +
+                              std::to_string(p.bytes.size()) + " bytes)");
+  if (p.bytes.size() < needed)
+    throw FileError(path, "data too short: " + std::to_string(p.bytes.size()) + " bytes, the header needs " +
+                              std::to_string(needed));
   return p;
 }
 
@@ -191,6 +212,12 @@ Parsed parse(const std::string& path) {
 bool is_scaled(const NiftiInfo& info) {
   return info.scl_slope != 0.0 && std::isfinite(info.scl_slope) && std::isfinite(info.scl_inter) &&
          !(info.scl_slope == 1.0 && info.scl_inter == 0.0);
+}
+
+// An integer in the int32 range (false for NaN and infinities too).
+bool is_label(double value) {
+  return value == std::floor(value) && value >= std::numeric_limits<std::int32_t>::min() &&
+         value <= std::numeric_limits<std::int32_t>::max();
 }
 
 // Calls fn(index, value) for every voxel stored as T, byte-swapped to the machine's order.
@@ -381,7 +408,15 @@ std::string orientation_code(const Eigen::Matrix4d& A) {
   return code;
 }
 
-NiftiInfo read_nifti_info(const std::string& path) { return parse(path).info; }
+namespace {
+
+Loader file_loader(const std::string& path) {
+  return [path](std::uint64_t limit) { return read_content(path, limit); };
+}
+
+Loader memory_loader(const Bytes& data, const std::string& path) {
+  return [&data, path](std::uint64_t limit) { return read_content(data, path, limit); };
+}
 
 // Unscaled integers of at most 32 bits are labels as they are: converted without checks.
 template <class T>
@@ -389,13 +424,17 @@ void convert_integers(const Parsed& p, std::vector<std::int32_t>& out) {
   for_each_stored<T>(p, [&](std::size_t v, T value) { out[v] = static_cast<std::int32_t>(value); });
 }
 
-LabelMap read_label_map(const std::string& path, NiftiInfo* info) {
-  const Parsed p = parse(path);
+LabelMap to_label_map(const Parsed& p, const std::string& path) {
   LabelMap out;
   out.dims = p.dims;
   out.voxel_to_world = p.info.voxel_to_world;
   const std::size_t n = static_cast<std::size_t>(p.dims[0]) * p.dims[1] * p.dims[2];
-  out.data.reserve(n);
+  try {
+    out.data.reserve(n);
+  } catch (const std::bad_alloc&) {
+    throw FileError(path, "out of memory allocating the label map (" + std::to_string(n * sizeof(std::int32_t) >> 20) +
+                              " MiB for " + std::to_string(n) + " voxels)");
+  }
   advise_huge_pages(out.data.data(), n * sizeof(std::int32_t));
   out.data.resize(n);
   // The first offending value is remembered; its message is built once, after the loop.
@@ -410,25 +449,28 @@ LabelMap read_label_map(const std::string& path, NiftiInfo* info) {
     case NiftiDatatype::int32: convert_integers<std::int32_t>(p, out.data); break;
     default:  // wider integers, floats, scaled values: each checked
       for_each_value(p, [&](std::size_t v, double value) {
-        const bool integral = value == std::floor(value);  // false for NaN and infinities too
-        const bool in_range = value >= std::numeric_limits<std::int32_t>::min() && value <= std::numeric_limits<std::int32_t>::max();
-        if (integral && in_range) {
+        if (is_label(value)) {
           out.data[v] = static_cast<std::int32_t>(value);
         } else if (!non_integral && !out_of_range) {
           bad_value = value;
-          (integral ? out_of_range : non_integral) = true;
+          (value == std::floor(value) ? out_of_range : non_integral) = true;
         }
       });
   }
   if (non_integral) throw FileError(path, "not a label map (value " + number(bad_value) + " is not an integer)");
   if (out_of_range) throw FileError(path, "label " + number(bad_value) + " outside the int32 range");
-  if (info) *info = p.info;
   return out;
 }
 
-ScalarField read_scalar_image(const std::string& path) {
-  const Parsed p = parse(path);
-  ScalarField out(p.dims, p.info.voxel_to_world);
+ScalarField to_scalar_image(const Parsed& p, const std::string& path) {
+  const std::size_t n = static_cast<std::size_t>(p.dims[0]) * p.dims[1] * p.dims[2];
+  ScalarField out;
+  try {
+    out = ScalarField(p.dims, p.info.voxel_to_world);
+  } catch (const std::bad_alloc&) {
+    throw FileError(path, "out of memory allocating the image (" + std::to_string(n * sizeof(float) >> 20) + " MiB for " +
+                              std::to_string(n) + " voxels)");
+  }
   constexpr double float_max = std::numeric_limits<float>::max();
   for_each_value(p, [&](std::size_t v, double value) {
     // Out-of-range double -> float conversion is undefined behaviour; saturate to +-infinity.
@@ -436,6 +478,144 @@ ScalarField read_scalar_image(const std::string& path) {
     out.data[v] = std::abs(value) <= float_max || std::isnan(value) ? static_cast<float>(value) : value > 0 ? inf : -inf;
   });
   return out;
+}
+
+// Distinct stored values and their counts, in increasing order (the values of a label map are
+// few): 1- and 2-byte types by a histogram; wider ones by counting runs into a small map, and
+// when more than 4096 distinct values show up by sorting a copy of the values (at most the
+// size of the data again). Returns false at the first value that is not a label (after scaling).
+template <class T>
+bool count_stored(const Parsed& p, std::map<double, std::int64_t>& out) {
+  const NiftiInfo& info = p.info;
+  const bool scaled = is_scaled(info);
+  auto value_of = [&](T raw) { return scaled ? info.scl_slope * static_cast<double>(raw) + info.scl_inter : static_cast<double>(raw); };
+  if constexpr (sizeof(T) <= 2) {
+    std::vector<std::int64_t> histogram(std::size_t{1} << (8 * sizeof(T)), 0);
+    using U = std::make_unsigned_t<T>;
+    for_each_stored<T>(p, [&](std::size_t, T raw) { ++histogram[static_cast<U>(raw)]; });
+    for (std::size_t u = 0; u < histogram.size(); ++u) {
+      if (histogram[u] == 0) continue;
+      const double value = value_of(static_cast<T>(static_cast<U>(u)));
+      if (!is_label(value)) return false;
+      out[value] += histogram[u];
+    }
+    return true;
+  } else {
+    std::map<T, std::int64_t> runs;
+    bool ok = true, overflow = false;
+    T run_value{};
+    std::int64_t run_length = 0;
+    for_each_stored<T>(p, [&](std::size_t, T raw) {
+      if (!ok || overflow) return;
+      if (run_length > 0 && raw == run_value) {
+        ++run_length;
+        return;
+      }
+      if (!is_label(value_of(raw))) {
+        ok = false;
+        return;
+      }
+      if (run_length > 0) runs[run_value] += run_length;
+      run_value = raw, run_length = 1;
+      overflow = runs.size() > 4096;
+    });
+    if (!ok) return false;
+    if (!overflow) {
+      if (run_length > 0) runs[run_value] += run_length;
+      for (const auto& [raw, count] : runs) out[value_of(raw)] += count;
+      return true;
+    }
+    std::vector<T> values;
+    values.reserve(static_cast<std::size_t>(p.dims[0]) * p.dims[1] * p.dims[2]);
+    bool labels = true;
+    for_each_stored<T>(p, [&](std::size_t, T raw) {
+      labels = labels && is_label(value_of(raw));  // also rules out NaN before the sort
+      values.push_back(raw);
+    });
+    if (!labels) return false;
+    std::sort(values.begin(), values.end());
+    for (std::size_t v = 0; v < values.size();) {
+      std::size_t end = v + 1;
+      while (end < values.size() && values[end] == values[v]) ++end;
+      out[value_of(values[v])] += static_cast<std::int64_t>(end - v);
+      v = end;
+    }
+    return true;
+  }
+}
+
+std::optional<std::vector<LabelStat>> to_label_stats(const Parsed& p, const std::string& path) {
+  std::map<double, std::int64_t> counts;
+  bool labels = false;
+  switch (p.info.datatype) {
+    case NiftiDatatype::uint8: labels = count_stored<std::uint8_t>(p, counts); break;
+    case NiftiDatatype::int8: labels = count_stored<std::int8_t>(p, counts); break;
+    case NiftiDatatype::int16: labels = count_stored<std::int16_t>(p, counts); break;
+    case NiftiDatatype::uint16: labels = count_stored<std::uint16_t>(p, counts); break;
+    case NiftiDatatype::int32: labels = count_stored<std::int32_t>(p, counts); break;
+    case NiftiDatatype::uint32: labels = count_stored<std::uint32_t>(p, counts); break;
+    case NiftiDatatype::int64: labels = count_stored<std::int64_t>(p, counts); break;
+    case NiftiDatatype::uint64: labels = count_stored<std::uint64_t>(p, counts); break;
+    case NiftiDatatype::float32: labels = count_stored<float>(p, counts); break;
+    case NiftiDatatype::float64: labels = count_stored<double>(p, counts); break;
+  }
+  if (!labels) {
+    // Integer files with values outside int32 fail as read_label_map does; float ones are images.
+    if (p.info.datatype == NiftiDatatype::float32 || p.info.datatype == NiftiDatatype::float64) return std::nullopt;
+    to_label_map(p, path);  // throws the reader's message
+    throw InternalError("read_label_stats: values that are not labels were accepted");
+  }
+  const double voxel_ml = std::abs(p.info.voxel_to_world.topLeftCorner<3, 3>().determinant()) / 1000.0;
+  std::vector<LabelStat> stats;
+  for (const auto& [value, voxels] : counts)
+    if (value != 0) stats.push_back({static_cast<std::int32_t>(value), voxels, static_cast<double>(voxels) * voxel_ml});
+  return stats;
+}
+
+}  // namespace
+
+NiftiInfo read_nifti_info(const std::string& path, const NiftiReadOptions& options) {
+  return parse(file_loader(path), path, options, true).info;
+}
+
+LabelMap read_label_map(const std::string& path, NiftiInfo* info, const NiftiReadOptions& options) {
+  const Parsed p = parse(file_loader(path), path, options, false);
+  LabelMap out = to_label_map(p, path);
+  if (info) *info = p.info;
+  return out;
+}
+
+ScalarField read_scalar_image(const std::string& path, const NiftiReadOptions& options) {
+  return to_scalar_image(parse(file_loader(path), path, options, false), path);
+}
+
+std::optional<std::vector<LabelStat>> read_label_stats(const std::string& path, NiftiInfo* info,
+                                                       const NiftiReadOptions& options) {
+  const Parsed p = parse(file_loader(path), path, options, false);
+  if (info) *info = p.info;
+  return to_label_stats(p, path);
+}
+
+NiftiInfo decode_nifti_info(const Bytes& file, const std::string& path, const NiftiReadOptions& options) {
+  return parse(memory_loader(file, path), path, options, true).info;
+}
+
+LabelMap decode_label_map(const Bytes& file, const std::string& path, NiftiInfo* info, const NiftiReadOptions& options) {
+  const Parsed p = parse(memory_loader(file, path), path, options, false);
+  LabelMap out = to_label_map(p, path);
+  if (info) *info = p.info;
+  return out;
+}
+
+ScalarField decode_scalar_image(const Bytes& file, const std::string& path, const NiftiReadOptions& options) {
+  return to_scalar_image(parse(memory_loader(file, path), path, options, false), path);
+}
+
+std::optional<std::vector<LabelStat>> decode_label_stats(const Bytes& file, const std::string& path, NiftiInfo* info,
+                                                         const NiftiReadOptions& options) {
+  const Parsed p = parse(memory_loader(file, path), path, options, false);
+  if (info) *info = p.info;
+  return to_label_stats(p, path);
 }
 
 void write_label_map(const std::string& path, const LabelMap& labels, const NiftiWriteOptions& options) {

@@ -12,6 +12,11 @@
 //   pairs (unsupported), bad or 4-D dims, 2^31 voxels or more, unsupported datatype, vox_offset
 //   past the end, data shorter than the header promises, corrupt gzip, singular affine, and (for
 //   label maps) non-integral or out-of-int32 values.
+//   Bounded memory: the header is read first (at most 540 bytes, inflated when gzipped), and a
+//   header that declares more than options.max_bytes (vox_offset + voxels x bytes per voxel,
+//   default 1 GiB: common/limits.h) throws LimitError before anything else is read or allocated.
+//   Then the file is read and inflated only up to the end of the voxels: bytes past them (trailing
+//   data, a gzip bomb's padding) are not read and set NiftiInfo::trailing_data.
 //
 // Writing: NIfTI-1, little endian, vox_offset 352, sform and qform both set (code 1, scanner) from
 //   the volume's affine. The sform is the affine rounded to float; the qform is its closest
@@ -21,12 +26,16 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
 #include "common/file_io.h"
+#include "common/limits.h"
 #include "geometry/image.h"
+#include "geometry/labels.h"
 
 namespace pm::geo {
 
@@ -56,17 +65,38 @@ struct NiftiInfo {
   AffineSource affine_source = AffineSource::pixdim;
   std::string orientation;            // e.g. "LAS", see orientation_code
   std::string description;            // the header's descrip field
+  bool trailing_data = false;         // the file goes on past the voxels (not read)
 };
 
-// Header only (the whole file is inflated when gzipped, the voxels are not converted).
-NiftiInfo read_nifti_info(const std::string& path);
+struct NiftiReadOptions {
+  std::uint64_t max_bytes = default_max_image_bytes;  // largest declared size accepted (LimitError beyond)
+};
+
+// Header only: the voxels are neither read nor checked (a truncated file passes).
+NiftiInfo read_nifti_info(const std::string& path, const NiftiReadOptions& options = {});
 
 // An integer image. Float images are accepted when every (scaled) value is an integer. With
 // `info`, also its header (one read of the file instead of two).
-LabelMap read_label_map(const std::string& path, NiftiInfo* info = nullptr);
+LabelMap read_label_map(const std::string& path, NiftiInfo* info = nullptr, const NiftiReadOptions& options = {});
 
 // Any supported datatype, scaled, converted to float.
-ScalarField read_scalar_image(const std::string& path);
+ScalarField read_scalar_image(const std::string& path, const NiftiReadOptions& options = {});
+
+// label_stats(read_label_map(path)) without building the label map: counted from the stored
+// values (a histogram for 1- and 2-byte types; a copy of the values, sorted, when a wider type
+// holds more than 4096 distinct ones), so it needs at most the declared size again. nullopt for a
+// float image whose values are not all labels (a scalar image); throws where read_label_map does
+// otherwise.
+std::optional<std::vector<LabelStat>> read_label_stats(const std::string& path, NiftiInfo* info = nullptr,
+                                                       const NiftiReadOptions& options = {});
+
+// The same four over a file's bytes already in memory (`path` only names it in errors).
+NiftiInfo decode_nifti_info(const Bytes& file, const std::string& path, const NiftiReadOptions& options = {});
+LabelMap decode_label_map(const Bytes& file, const std::string& path, NiftiInfo* info = nullptr,
+                          const NiftiReadOptions& options = {});
+ScalarField decode_scalar_image(const Bytes& file, const std::string& path, const NiftiReadOptions& options = {});
+std::optional<std::vector<LabelStat>> decode_label_stats(const Bytes& file, const std::string& path,
+                                                         NiftiInfo* info = nullptr, const NiftiReadOptions& options = {});
 
 enum class LabelDatatype { smallest, uint8, int16, int32 };
 
