@@ -19,6 +19,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(TBB REQUIRED)
 find_package(nanoflann REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)  # reading JSON, wrapped in common/json_read.cpp
 find_path(GMSH_INCLUDE_DIR gmsh.h REQUIRED)
 find_library(GMSH_LIBRARY gmsh REQUIRED)
 add_library(pelvimesh_gmsh_dep INTERFACE)
@@ -61,7 +62,7 @@ function(pelvimesh_library name folder)
   endif()
 endfunction()
 
-pelvimesh_library(pelvimesh_common common Eigen3::Eigen TBB::tbb ZLIB::ZLIB)
+pelvimesh_library(pelvimesh_common common Eigen3::Eigen TBB::tbb ZLIB::ZLIB nlohmann_json::nlohmann_json)
 pelvimesh_library(pelvimesh_autodiff autodiff pelvimesh_common)
 pelvimesh_library(pelvimesh_geometry geometry pelvimesh_common nanoflann::nanoflann)
 pelvimesh_library(pelvimesh_nn nn pelvimesh_autodiff pelvimesh_geometry)
@@ -73,8 +74,7 @@ file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/recon/cli/*.cpp
 list(FILTER cli_srcs EXCLUDE REGEX ".*/recon/cli/main\\.cpp$")
 add_library(pelvimesh_cli STATIC ${cli_srcs})
 target_link_libraries(pelvimesh_cli PUBLIC pelvimesh_recon)
-target_compile_definitions(pelvimesh_cli PUBLIC PELVIMESH_VERSION="${PROJECT_VERSION}"
-  PELVIMESH_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/examples/data")
+target_compile_definitions(pelvimesh_cli PUBLIC PELVIMESH_VERSION="${PROJECT_VERSION}")
 add_executable(pelvimesh ${CMAKE_CURRENT_SOURCE_DIR}/recon/cli/main.cpp)
 target_link_libraries(pelvimesh PRIVATE pelvimesh_cli)
 

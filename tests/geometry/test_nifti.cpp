@@ -16,6 +16,7 @@
 #include "common/rng.h"
 #include "geometry/io/nifti.h"
 #include "geometry/labels.h"
+#include "tests/support/shared_data.h"
 
 using namespace pm;
 using namespace pm::geo;
@@ -29,7 +30,7 @@ std::string temp_path(const std::string& name) {
   return (dir / name).string();
 }
 
-std::string real_mask(const std::string& name) { return std::string(PELVIMESH_SHARED_DATA_DIR) + "/real/masks/" + name; }
+std::string real_mask(const std::string& name) { return pm::test::shared_data("real/masks/" + name); }
 
 template <class T>
 void put(Bytes& b, std::size_t offset, T value, bool swap) {
@@ -476,7 +477,7 @@ TEST_CASE("nifti: random header corruption gives a volume or a FileError, nothin
 }
 
 // Reference values: nibabel 5.0.0 (img.affine, img.shape, numpy.unique counts), computed once.
-TEST_CASE("nifti: the real AMOS label map (CT, LAS, qform only)") {
+TEST_CASE("nifti: the real AMOS label map (CT, LAS, qform only)" * pm::test::needs_shared_data()) {
   const std::string path = real_mask("amos_0013_ct_labels.nii.gz");
   const NiftiInfo info = read_nifti_info(path);
   CHECK(info.version == 1);
@@ -506,7 +507,7 @@ TEST_CASE("nifti: the real AMOS label map (CT, LAS, qform only)") {
   CHECK(mismatches == 0);
 }
 
-TEST_CASE("nifti: the real MSD prostate masks (MRI, RAS, oblique sform)") {
+TEST_CASE("nifti: the real MSD prostate masks (MRI, RAS, oblique sform)" * pm::test::needs_shared_data()) {
   const std::string path = real_mask("msd_prostate_mri_zones.nii.gz");
   const NiftiInfo info = read_nifti_info(path);
   CHECK(info.sform_code == 1);
@@ -528,7 +529,7 @@ TEST_CASE("nifti: the real MSD prostate masks (MRI, RAS, oblique sform)") {
   CHECK(read_nifti_info(real_mask("msd_prostate_mri_whole.nii.gz")).orientation == "RAS");
 }
 
-TEST_CASE("nifti: a written real mask reads back identical") {
+TEST_CASE("nifti: a written real mask reads back identical" * pm::test::needs_shared_data()) {
   const LabelMap zones = read_label_map(real_mask("msd_prostate_mri_zones.nii.gz"));
   const std::string path = temp_path("zones_copy.nii.gz");
   write_label_map(path, zones);
@@ -656,6 +657,18 @@ TEST_CASE("nifti: read_label_stats counts what label_stats(read_label_map) count
   CHECK_THROWS_WITH_AS(read_label_stats(with(768, big)), doctest::Contains("int32 range"), FileError);
   CHECK_THROWS_WITH_AS(read_label_stats(with(2, sample_values<std::uint8_t>(), 0.5)), doctest::Contains("not an integer"),
                        FileError);
-  for (const char* name : {"amos_0013_ct_bladder.nii.gz", "msd_prostate_mri_whole.nii.gz"})
-    same(std::string(PELVIMESH_DATA_DIR) + "/" + name);
+}
+
+TEST_CASE("nifti: read_label_stats on the real label maps" * pm::test::needs_shared_data()) {
+  for (const char* name : {"amos_0013_ct_labels.nii.gz", "amos_0013_ct_bladder.nii.gz", "msd_prostate_mri_zones.nii.gz"}) {
+    CAPTURE(name);
+    const auto direct = read_label_stats(real_mask(name));
+    REQUIRE(direct.has_value());
+    const auto reference = label_stats(read_label_map(real_mask(name)));
+    REQUIRE(direct->size() == reference.size());
+    for (std::size_t k = 0; k < reference.size(); ++k) {
+      CHECK((*direct)[k].label == reference[k].label);
+      CHECK((*direct)[k].voxels == reference[k].voxels);
+    }
+  }
 }
