@@ -10,8 +10,10 @@
 //   max_image_bytes  the size a NIfTI header declares (vox_offset + voxels x bytes per voxel):
 //                    1 GiB, e.g. 1024^3 uint8 voxels or a 512 x 512 x 1024 int32 CT label map.
 //   max_voxels       voxels of a volume a run builds beyond its inputs: the field of the slice
-//                    interpolation, the grid of a rasterised label map. 10^8 (the interpolated
-//                    field then takes 400 MB; a pelvic MRI organ needs ~10^6).
+//                    interpolation, the grid of a rasterised label map. 2 x 10^7: the organs of
+//                    the real CT and MRI masks interpolate to 0.8-3.7 x 10^6, a sagittal MRI grid
+//                    holds ~5 x 10^6; at 6 x 10^7 the interpolation took 94 s and 1.5 GB (a CT
+//                    reference grid for rasterize, 512 x 512 x 300, needs the limit raised).
 //   max_elements     tetrahedra estimated from volume / size^3 before Gmsh, and triangles of a
 //                    remeshed surface estimated from area / length^2: 10^7.
 #pragma once
@@ -22,7 +24,7 @@
 namespace pm {
 
 inline constexpr std::uint64_t default_max_image_bytes = std::uint64_t{1} << 30;
-inline constexpr double default_max_voxels = 1e8;
+inline constexpr double default_max_voxels = 2e7;
 inline constexpr double default_max_elements = 1e7;
 
 // The names LimitError::limit() reports.

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -22,12 +23,13 @@ int thick_axis(const Mask& mask, int requested) {
   return axis;
 }
 
-int upsampling_factor(const Mask& mask, int axis, const SliceInterpolationOptions& options) {
+// New slices per old spacing, as a double: it is checked against the limit before becoming an int.
+double upsampling_factor(const Mask& mask, int axis, const SliceInterpolationOptions& options) {
   if (options.factor > 0) return options.factor;
   const Eigen::Vector3d h = mask.spacing();
   double target = options.target_spacing_mm;
   if (target == 0.0) target = std::min(h[(axis + 1) % 3], h[(axis + 2) % 3]);
-  return std::max(1, static_cast<int>(std::lround(h[axis] / target)));
+  return std::max(1.0, std::round(h[axis] / target));
 }
 
 }  // namespace
@@ -44,10 +46,16 @@ ScalarField interpolate_slices(const Mask& mask, const SliceInterpolationOptions
     throw InputError("interpolate_slices target_spacing_mm: must be >= 0");
 
   const int axis = thick_axis(mask, options.axis);
-  const int f = upsampling_factor(mask, axis, options);
   const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
   const int ns = n[axis];
   const std::size_t slice_size = static_cast<std::size_t>(n[a1]) * n[a2];
+  const double factor = upsampling_factor(mask, axis, options);
+  char what[160];
+  std::snprintf(what, sizeof what, "the slice interpolation (%.4g new slices per %.4g mm slice, %d x %d pixels) would build",
+                factor, mask.spacing()[axis], n[a1], n[a2]);
+  check_limit(((ns + 1) * factor + 1) * static_cast<double>(slice_size), options.max_voxels, limit_voxels, what,
+              "voxels");
+  const int f = static_cast<int>(factor);
   const std::ptrdiff_t stride[3] = {1, n[0], static_cast<std::ptrdiff_t>(n[0]) * n[1]};
   const Eigen::Vector3d h = mask.spacing();
   const float diagonal = static_cast<float>(std::hypot(h[a1] * n[a1], h[a2] * n[a2]));

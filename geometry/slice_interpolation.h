@@ -18,9 +18,12 @@
 // voxel_to_world = mask affine * (new index m on the thick axis -> old index -1 + m / factor),
 // so new slice (k + 1) * factor is old slice k exactly.
 // Throws pm::InputError on a data size that does not match dims, axis not in -1..2, factor < 0,
-// target_spacing_mm < 0, or an empty volume.
+// target_spacing_mm < 0, or an empty volume, and LimitError (common/limits.h) before any work
+// when the output would hold more than max_voxels voxels (e.g. 0.01 mm pixels on 50 mm slices:
+// 5000 new slices per gap).
 #pragma once
 
+#include "common/limits.h"
 #include "geometry/image.h"
 
 namespace pm::geo {
@@ -29,6 +32,7 @@ struct SliceInterpolationOptions {
   int axis = -1;                   // thick voxel axis; -1: the axis with the largest spacing
   int factor = 0;                  // new slices per old spacing; 0: from target_spacing_mm
   double target_spacing_mm = 0.0;  // 0: the smallest in-plane spacing
+  double max_voxels = default_max_voxels;
 };
 
 ScalarField interpolate_slices(const Mask& mask, const SliceInterpolationOptions& options = {});

@@ -27,14 +27,19 @@ bool touches_border(const geo::Mask& m) {
 
 // Marching cubes on the mask or on its slice interpolation; inner shells (a background pocket
 // touching the outside only diagonally) are dropped, keeping the outer surface.
-geo::Mesh extract(const geo::Mask& mask, const InitialSurfaceOptions& options) {
+geo::Mesh extract(const geo::Mask& mask, const std::string& source, const InitialSurfaceOptions& options) {
   geo::Mesh mesh;
   if (options.method == SurfaceMethod::marching_cubes) {
     mesh = geo::marching_cubes(mask);
   } else {
     geo::SliceInterpolationOptions si;
     si.factor = options.interpolation_factor;
-    mesh = geo::marching_cubes(geo::interpolate_slices(mask, si), 0.0f);
+    si.max_voxels = options.max_voxels;
+    try {
+      mesh = geo::marching_cubes(geo::interpolate_slices(mask, si), 0.0f);
+    } catch (const LimitError& e) {
+      throw LimitError(source + ": " + e.what(), e.limit());
+    }
   }
   if (geo::check_mesh(mesh).components > 1) mesh = geo::keep_largest_component(mesh).mesh;
   return mesh;
@@ -45,6 +50,8 @@ geo::Mesh extract(const geo::Mask& mask, const InitialSurfaceOptions& options) {
 InitialSurface initial_surface(const geo::LabelMap& labels, const std::vector<int>& selected, const std::string& source,
                                const InitialSurfaceOptions& options) {
   if (selected.empty()) throw InputError(source + ": no label selected");
+  for (int l : selected)
+    if (l == 0) throw InputError(source + ": label 0 is the background, not an organ");
   geo::Mask mask = geo::extract_labels(labels, selected);
   if (geo::count_foreground(mask) == 0) {
     std::string present;
@@ -86,7 +93,7 @@ InitialSurface initial_surface(const geo::Mask& input, const std::string& source
   out.mask = std::move(filled.mask);
   if (out.touches_border) out.warnings.push_back("the organ touches the image border: its surface is closed there");
 
-  out.mesh = extract(out.mask, options);
+  out.mesh = extract(out.mask, source, options);
   int genus = geo::check_mesh(out.mesh).genus;
   if (genus > 0 && options.remove_handles) {
     // Handles come from thin bridges (removed by opening) or tunnels (filled by closing) in the
@@ -111,7 +118,7 @@ InitialSurface initial_surface(const geo::Mask& input, const std::string& source
       if (c.opening && geo::connected_components(repaired, geo::Connectivity::six).count() != 1) continue;
       const std::int64_t change = std::abs(geo::count_foreground(repaired) - base);
       if (genus == 0 && change >= best_change) continue;
-      geo::Mesh candidate = extract(repaired, options);
+      geo::Mesh candidate = extract(repaired, source, options);
       const int g = geo::check_mesh(candidate).genus;
       if (g >= 0 && (g < genus || (g == genus && change < best_change))) {
         out.mesh = std::move(candidate);

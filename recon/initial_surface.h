@@ -9,13 +9,15 @@
 //   * a mask touching the image border: a warning (the organ is probably cut by the field of view);
 //   * handles (genus > 0: thin bridges or tunnels): the mask is opened or closed with the smallest
 //     ball that gives a genus-0 surface; the cleaned, unrepaired mask is what `mask` returns.
-// Throws InputError naming `source` when the label is absent, the mask is empty, or the organ is
-// too small to reconstruct (fewer than `min_voxels` voxels).
+// Throws InputError naming `source` when a selected label is 0 (the background) or absent, the mask
+// is empty, or the organ is too small to reconstruct (fewer than `min_voxels` voxels), and
+// LimitError naming it when the slice interpolation would exceed max_voxels.
 #pragma once
 
 #include <string>
 #include <vector>
 
+#include "common/limits.h"
 #include "geometry/image.h"
 #include "geometry/mesh.h"
 
@@ -29,6 +31,7 @@ struct InitialSurfaceOptions {
   bool strict = false;           // fail instead of keeping the largest of several components
   bool remove_handles = true;    // open or close the mask (balls of 1..3 voxels) until genus 0
   int min_voxels = 8;
+  double max_voxels = default_max_voxels;  // of the slice interpolation's field (LimitError beyond)
 };
 
 struct InitialSurface {

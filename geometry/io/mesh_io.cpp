@@ -8,6 +8,7 @@
 #include <cstdarg>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 
 #include "common/error.h"
 
@@ -49,9 +50,20 @@ Mesh read_mesh(const std::string& path) {
   return {};
 }
 
+void check_coordinates_mm(const Mesh& mesh, const std::string& path, double max_abs_mm) {
+  const double largest = mesh.V.size() ? mesh.V.cwiseAbs().maxCoeff() : 0.0;
+  if (!(largest <= max_abs_mm)) {
+    char text[128];
+    std::snprintf(text, sizeof text, "coordinates up to %.3g mm, beyond the +-%.3g mm of an organ surface in mm", largest,
+                  max_abs_mm);
+    throw FileError(path, text);
+  }
+}
+
 void write_mesh(const std::string& path, const Mesh& mesh, const MeshWriteOptions& options) {
   const Format format = format_of(path);
   io_detail::check_write_mesh(mesh, path);
+  if (format == Format::stl) io_detail::check_fits_float(mesh, path);
   Bytes bytes;
   switch (format) {
     case Format::stl: bytes = write_stl(mesh, options.encoding); break;
@@ -151,6 +163,15 @@ void check_read_mesh(const Mesh& mesh, const std::string& path) {
 void check_write_mesh(const Mesh& mesh, const std::string& what) {
   const std::string problem = mesh_problem(mesh);
   if (!problem.empty()) throw InputError(what + ": " + problem);
+}
+
+void check_fits_float(const Mesh& mesh, const std::string& what) {
+  const double largest = mesh.V.size() ? mesh.V.cwiseAbs().maxCoeff() : 0.0;
+  if (largest > std::numeric_limits<float>::max()) {
+    char text[96];
+    std::snprintf(text, sizeof text, ": coordinate %.3g does not fit the 32-bit floats of STL", largest);
+    throw InputError(what + text);
+  }
 }
 
 void append_text(Bytes& out, std::string_view text) { out.insert(out.end(), text.begin(), text.end()); }

@@ -11,7 +11,8 @@
 //
 // Writers go through write_file_atomic, at full precision: %.9g for float formats (STL), %.17g or
 // raw double for the others, so double-capable formats round-trip bit for bit. Writing a mesh
-// with no face, an index out of range or a non-finite coordinate throws InputError.
+// with no face, an index out of range or a non-finite coordinate throws InputError, and so does
+// writing an STL with a coordinate beyond the float range (it would be stored as infinity).
 #pragma once
 
 #include <cstdint>
@@ -34,6 +35,10 @@ struct MeshWriteOptions {
 };
 
 Mesh read_mesh(const std::string& path);
+
+// Throws FileError(path, ...) when a coordinate lies beyond +-max_abs_mm (default 1e6 mm, 1 km):
+// not an organ surface in mm, and work sized by it (grids, Gmsh) would not end.
+void check_coordinates_mm(const Mesh& mesh, const std::string& path, double max_abs_mm = 1e6);
 void write_mesh(const std::string& path, const Mesh& mesh, const MeshWriteOptions& options = {});
 
 // Per-format codecs over bytes already in memory; `path` only names the file in errors.
@@ -102,6 +107,8 @@ long long parse_int(std::string_view token, const std::string& path);
 void check_read_mesh(const Mesh& mesh, const std::string& path);
 // Throws InputError("<what>: ...") under the same conditions, for writers.
 void check_write_mesh(const Mesh& mesh, const std::string& what);
+// Throws InputError("<what>: ...") when a coordinate does not fit a float (STL's storage).
+void check_fits_float(const Mesh& mesh, const std::string& what);
 
 // Appends printf-formatted text to a byte buffer.
 void append_text(Bytes& out, std::string_view text);

@@ -126,6 +126,7 @@ Mesh read_stl(const Bytes& data, const std::string& path) {
 
 Bytes write_stl(const Mesh& mesh, MeshEncoding encoding) {
   io_detail::check_write_mesh(mesh, "write_stl");
+  io_detail::check_fits_float(mesh, "write_stl");
   Bytes out;
   auto normal = [&](Eigen::Index f) {
     const Eigen::Vector3d a = mesh.V.row(mesh.F(f, 0)), b = mesh.V.row(mesh.F(f, 1)), c = mesh.V.row(mesh.F(f, 2));

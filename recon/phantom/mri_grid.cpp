@@ -1,6 +1,7 @@
 #include "recon/phantom/mri_grid.h"
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
 
@@ -21,6 +22,7 @@ ImageGrid sagittal_mri_grid(const std::vector<const geo::Mesh*>& meshes, const S
       hi = hi.cwiseMax(m->V.row(v).transpose());
     }
   if (!(lo.array() <= hi.array()).all()) throw InputError("sagittal MRI grid: no vertex to cover");
+  if (!lo.allFinite() || !hi.allFinite()) throw InputError("sagittal MRI grid: a vertex is not finite");
   const Eigen::Vector3d centre = 0.5 * (lo + hi);
 
   // Directions of i, j, k in world RAS+: posterior, inferior, left.
@@ -48,10 +50,18 @@ ImageGrid sagittal_mri_grid(const std::vector<const geo::Mesh*>& meshes, const S
   const Eigen::Vector3d mid = 0.5 * (tlo + thi);
   const std::array<int, 2> matrix{o.matrix_i, o.matrix_j};
   for (int a = 0; a < 2; ++a)
-    if (thi[a] - tlo[a] > (matrix[a] - 1) * dx)
-      throw InputError("sagittal MRI grid: the meshes (" + std::to_string(int(thi[a] - tlo[a])) +
-                       " mm) do not fit the in-plane field of view (" + std::to_string(int(matrix[a] * dx)) + " mm)");
-  const int slices = static_cast<int>(std::floor((thi[2] - tlo[2]) / o.slice_spacing_mm)) + 1 + 2 * o.margin_slices;
+    if (!(thi[a] - tlo[a] <= (matrix[a] - 1) * dx)) {
+      char text[160];
+      std::snprintf(text, sizeof text, "sagittal MRI grid: the meshes (%.4g mm) do not fit the in-plane field of view (%.4g mm)",
+                    thi[a] - tlo[a], matrix[a] * dx);
+      throw InputError(text);
+    }
+  const double slice_count = std::floor((thi[2] - tlo[2]) / o.slice_spacing_mm) + 1 + 2 * o.margin_slices;
+  char what[128];
+  std::snprintf(what, sizeof what, "sagittal MRI grid: %.4g mm of slices (%.4g x %d x %d) would make",
+                thi[2] - tlo[2], slice_count, o.matrix_i, o.matrix_j);
+  check_limit(slice_count * o.matrix_i * o.matrix_j, o.max_voxels, limit_voxels, what, "voxels");
+  const int slices = static_cast<int>(slice_count);
 
   ImageGrid g;
   g.dims = {o.matrix_i, o.matrix_j, slices};

@@ -13,7 +13,8 @@
 // applied to the voxel axes about the box centre (drawn from `rng` only when max > 0).
 // The affine is rounded to float, as a NIfTI sform stores it, so the grid written to disk is
 // exactly the grid rasterised.
-// Throws InputError if there is no vertex, or the meshes do not fit the in-plane field of view.
+// Throws InputError if there is no vertex, a coordinate is not finite, or the meshes do not fit the
+// in-plane field of view, and LimitError when the slices would make more than max_voxels voxels.
 #pragma once
 
 #include <array>
@@ -21,6 +22,7 @@
 
 #include <Eigen/Core>
 
+#include "common/limits.h"
 #include "common/rng.h"
 #include "geometry/mesh.h"
 
@@ -33,6 +35,7 @@ struct SagittalMriOptions {
   double slice_spacing_mm = 5.0;   // between slice centres
   int margin_slices = 2;
   double max_obliquity_deg = 0.0;  // 0: axis-aligned
+  double max_voxels = default_max_voxels;  // of the grid (LimitError beyond: meshes far too long)
 };
 
 struct ImageGrid {

@@ -3,10 +3,14 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <sstream>
 
 #include "common/error.h"
+#include "geometry/io/mesh_io.h"
 #include "geometry/mesh_checks.h"
+#include "geometry/mesh_measures.h"
 #include "geometry/self_intersection.h"
 #include "recon/tetra/gmsh_session.h"
 
@@ -58,13 +62,44 @@ void check_no_cross_intersections(const std::vector<geo::Mesh>& surfaces, const 
     }
 }
 
+// The element counts the options ask for, before any remeshing or Gmsh (LimitError beyond).
+void check_work(const std::vector<geo::Mesh>& surfaces, const TetraOptions& options) {
+  const double remesh_length = options.prepare_surfaces && options.surface_prep.method == SurfacePrepMethod::remesh
+                                   ? options.surface_prep.remesh.target_edge_length
+                                   : 0.0;
+  double tets = 0.0, triangles = 0.0, volume_ml = 0.0;
+  for (const auto& s : surfaces) {
+    const double h = options.element_size > 0 ? options.element_size
+                     : remesh_length > 0      ? remesh_length
+                                              : geo::mean_edge_length(s);
+    tets += estimated_tets(s, h);
+    volume_ml += std::abs(geo::signed_volume(s)) / 1000.0;
+    if (remesh_length > 0) triangles += geo::total_area(s) / (std::sqrt(3.0) / 4.0 * remesh_length * remesh_length);
+  }
+  char what[128];
+  std::snprintf(what, sizeof what, "tetrahedralize: remeshing to %.3g mm edges would make", remesh_length);
+  check_limit(triangles, options.max_elements, limit_elements, what, "triangles");
+  const double h = options.element_size > 0 ? options.element_size : remesh_length;
+  if (h > 0)
+    std::snprintf(what, sizeof what, "tetrahedralize: %.3g mm elements in %.4g mL would make about", h, volume_ml);
+  else
+    std::snprintf(what, sizeof what, "tetrahedralize: elements of the surface's edge length in %.4g mL would make about",
+                  volume_ml);
+  check_limit(tets, options.max_elements, limit_elements, what, "tetrahedra");
+}
+
 }  // namespace
+
+double estimated_tets(const geo::Mesh& surface, double h) {
+  return std::abs(geo::signed_volume(surface)) / (h * h * h / (6.0 * std::sqrt(2.0)));
+}
 
 void check_surfaces_for_meshing(const std::vector<geo::Mesh>& surfaces, const std::vector<std::string>& names) {
   if (surfaces.empty()) throw InputError("tetrahedralize: no surface given");
   for (std::size_t s = 0; s < surfaces.size(); ++s) {
     const std::string who = surface_name(names, s);
     if (surfaces[s].F.rows() < 4) throw InputError(who + ": fewer than 4 triangles, not a closed surface");
+    geo::check_coordinates_mm(surfaces[s], who);
     const geo::MeshReport r = geo::check_mesh(surfaces[s]);
     if (!r.self_intersections.empty())
       throw InputError(who + ": self-intersecting surface, triangles " + list_pairs(r.self_intersections, " x "));
@@ -100,6 +135,7 @@ TetMesh tetrahedralize(const std::vector<geo::Mesh>& input, const TetraOptions& 
   std::vector<geo::Mesh> surfaces = input;
   auto t0 = Clock::now();
   check_surfaces_for_meshing(surfaces, options.names);  // refuse bad input before touching it
+  check_work(surfaces, options);
   if (options.prepare_surfaces) {
     out_log.surfaces.resize(surfaces.size());
     for (std::size_t s = 0; s < surfaces.size(); ++s)

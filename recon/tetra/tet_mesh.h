@@ -10,12 +10,17 @@
 // and throws InputError naming the surface and the offending triangle ids (instead of Gmsh's
 // "Invalid boundary mesh"). The surface triangles are kept as the boundary of each volume; each
 // surface becomes its own volume and physical group. Gmsh failures are InputError (gmsh_session.h).
+// Bounded work, before Gmsh: a coordinate beyond +-1e6 mm (1 km: not an organ in mm) is an
+// InputError; more than max_elements tetrahedra (estimated as volume / (h^3 / (6 sqrt 2)), the
+// volume of a regular tet of edge h, h the element size, else the remeshing's edge length, else
+// the surface's mean edge length) or remeshed triangles (area / (sqrt 3 / 4 L^2)) is a LimitError.
 #pragma once
 
 #include <Eigen/Core>
 #include <string>
 #include <vector>
 
+#include "common/limits.h"
 #include "geometry/mesh.h"
 #include "recon/tetra/surface_prep.h"
 #include "recon/tetra/tet_improve.h"
@@ -48,6 +53,7 @@ struct TetraOptions {
   SurfacePrepOptions surface_prep;
   bool improve = true;              // tet_improve.h on the Gmsh mesh
   TetImproveOptions tet_improve;
+  double max_elements = default_max_elements;  // estimated tets / remeshed triangles (LimitError beyond)
 };
 
 // What the two improvement stages did (for the quality report).
@@ -64,5 +70,8 @@ TetMesh tetrahedralize(const std::vector<geo::Mesh>& surfaces, const TetraOption
 
 // Checks done by tetrahedralize before Gmsh; throws InputError on the first failure.
 void check_surfaces_for_meshing(const std::vector<geo::Mesh>& surfaces, const std::vector<std::string>& names);
+
+// Tetrahedra Gmsh makes in a closed surface for target edge length h (mm), estimated as above.
+double estimated_tets(const geo::Mesh& surface, double h);
 
 }  // namespace pm::tetra

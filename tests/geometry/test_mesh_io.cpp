@@ -346,3 +346,25 @@ TEST_CASE("randomly corrupted files either read or throw FileError") {
   CHECK(thrown > 100);
   CHECK(read > 100);
 }
+
+TEST_CASE("coordinates: an STL cannot store one beyond the float range; check_coordinates_mm names the file") {
+  Mesh m;
+  m.V.resize(4, 3);
+  m.V << 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1;
+  m.F.resize(4, 3);
+  m.F << 0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3;
+  CHECK_NOTHROW(write_stl(m, MeshEncoding::binary));
+  check_coordinates_mm(m, "t.stl");
+  m.V(3, 2) = 1e39;  // finite as a double, infinity as a float
+  CHECK_THROWS_AS(write_stl(m, MeshEncoding::binary), InputError);
+  CHECK_NOTHROW(write_obj(m));  // doubles: stored as given
+  try {
+    check_coordinates_mm(m, "t.stl");
+    FAIL("1e39 mm is beyond 1e6 mm");
+  } catch (const FileError& e) {
+    CHECK(std::string(e.what()).rfind("t.stl: coordinates up to 1e+39 mm", 0) == 0);
+  }
+  m.V(3, 2) = 2e6;
+  CHECK_NOTHROW(check_coordinates_mm(m, "t.stl", 3e6));
+  CHECK_THROWS_AS(check_coordinates_mm(m, "t.stl"), FileError);
+}

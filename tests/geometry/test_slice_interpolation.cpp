@@ -213,3 +213,30 @@ TEST_CASE("interpolate_slices: real prostate mask (4 mm slices) gives a closed s
   MESSAGE("prostate: voxels " << voxels << " mm3, plain MC " << signed_volume(plain) << ", interpolated "
                               << signed_volume(smooth) << " (" << smooth.F.rows() << " faces)");
 }
+
+TEST_CASE("interpolate_slices: the output's voxel count is checked against max_voxels before any work") {
+  // 6 x 5 pixels on 4 slices, factor 3: (4 + 1) * 3 + 1 = 16 output slices of 30 voxels = 480.
+  Eigen::Matrix4d A = Eigen::Matrix4d::Identity();
+  A.diagonal() << 1.0, 1.0, 3.0, 1.0;
+  Mask m({6, 5, 4}, A, 0);
+  m.at(2, 2, 1) = m.at(3, 2, 2) = 1;
+  SliceInterpolationOptions o;
+  o.factor = 3;
+  o.max_voxels = 480;
+  const ScalarField f = interpolate_slices(m, o);
+  CHECK(f.data.size() == 480);
+  o.max_voxels = 479;
+  try {
+    interpolate_slices(m, o);
+    FAIL("no LimitError");
+  } catch (const pm::LimitError& e) {
+    CHECK(e.limit() == "max-voxels");
+    CHECK(std::string(e.what()).find("480 voxels") != std::string::npos);
+  }
+  // 0.01 mm pixels on 50 mm slices ask for 5000 new slices per gap: 100 x 100 pixels would make
+  // 2.5e8 voxels (1 GB of floats), refused at once by the default limit.
+  A.diagonal() << 0.01, 0.01, 50.0, 1.0;
+  Mask thin({100, 100, 4}, A, 0);
+  thin.at(2, 2, 1) = 1;
+  CHECK_THROWS_AS(interpolate_slices(thin, {}), pm::LimitError);
+}

@@ -103,3 +103,24 @@ TEST_CASE("ellipsoid start: a symmetric stretch that recovers a sphere's radius 
   CHECK((radial.rowwise().normalized() - unit.V).rowwise().norm().maxCoeff() < 0.02);
   CHECK_THROWS_AS(recon::ellipsoid_start(unit.V, geo::MatX3d(0, 3)), InputError);
 }
+
+TEST_CASE("initial surface: label 0 (the background) and an interpolation beyond max_voxels are refused, naming the source") {
+  const geo::Mask mask = test::sagittal_mask(ellipsoid(), 5.0, 1.0, 6.0, 1);
+  const geo::LabelMap labels = with_neighbour(mask);
+  try {
+    (void)recon::initial_surface(labels, {3, 0}, "case.nii.gz");
+    FAIL("label 0 must throw");
+  } catch (const InputError& e) {
+    CHECK(std::string(e.what()) == "case.nii.gz: label 0 is the background, not an organ");
+  }
+  recon::InitialSurfaceOptions o;
+  o.method = recon::SurfaceMethod::slice_interpolation;
+  o.max_voxels = 1000;
+  try {
+    (void)recon::initial_surface(labels, {3}, "case.nii.gz", o);
+    FAIL("the interpolation must exceed 1000 voxels");
+  } catch (const LimitError& e) {
+    CHECK(e.limit() == "max-voxels");
+    CHECK(std::string(e.what()).rfind("case.nii.gz: the slice interpolation", 0) == 0);
+  }
+}

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <limits>
 #include <map>
 
 #include <Eigen/Dense>
@@ -348,4 +349,25 @@ TEST_CASE("segmentation noise changes the mask, not the surfaces, and stays near
   SegmentationNoise bad;
   bad.jitter = 2.0;
   CHECK_THROWS_AS(add_segmentation_noise(L, bad, rng), pm::InputError);
+}
+
+TEST_CASE("sagittal MRI grid: slices beyond max_voxels and non-finite vertices are refused") {
+  pm::geo::Mesh m;
+  m.V.resize(4, 3);
+  m.V << 0, 0, 0, 10, 0, 0, 0, 10, 0, 0, 0, 10;
+  m.F.resize(4, 3);
+  m.F << 0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3;
+  pm::Rng rng(1);
+  SagittalMriOptions o;
+  const ImageGrid g = sagittal_mri_grid({&m}, o, rng);
+  const double voxels = double(g.dims[0]) * g.dims[1] * g.dims[2];
+  o.max_voxels = voxels;
+  CHECK(sagittal_mri_grid({&m}, o, rng).dims == g.dims);
+  o.max_voxels = voxels - 1;
+  CHECK_THROWS_AS(sagittal_mri_grid({&m}, o, rng), pm::LimitError);
+  o = SagittalMriOptions{};
+  m.V(1, 0) = 2e5;  // 200 m left-right, the slice axis: 40000 slices
+  CHECK_THROWS_AS(sagittal_mri_grid({&m}, o, rng), pm::LimitError);
+  m.V(1, 0) = std::numeric_limits<double>::infinity();
+  CHECK_THROWS_AS(sagittal_mri_grid({&m}, o, rng), pm::InputError);
 }

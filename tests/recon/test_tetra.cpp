@@ -15,6 +15,7 @@
 #include "common/rng.h"
 #include "geometry/icosphere.h"
 #include "geometry/io/mesh_io.h"
+#include "geometry/mesh_measures.h"
 #include "recon/tetra/gmsh_session.h"
 #include "recon/tetra/tet_io.h"
 #include "recon/tetra/tet_mesh.h"
@@ -339,4 +340,32 @@ TEST_CASE("real data: what helps the bladder's worst elements (measured, printed
     if (&s == &settings[0]) default_min = r.sicn.min;
   }
   CHECK(default_min > 0.0);
+}
+
+TEST_CASE("tetrahedralize: the work is bounded before Gmsh (estimated tets, coordinates)") {
+  const geo::Mesh s = sphere(2, 10.0, Eigen::Vector3d::Zero());
+  // A regular tet of edge h holds h^3 / (6 sqrt 2): 4189 mm^3 at h = 1 mm makes ~3.55e4 tets.
+  const double estimate = estimated_tets(s, 1.0);
+  CHECK(estimate == doctest::Approx(std::abs(geo::signed_volume(s)) * 6.0 * std::sqrt(2.0)));
+  CHECK(estimate == doctest::Approx(estimated_tets(s, 2.0) * 8.0));
+  TetraOptions o;
+  o.element_size = 0.001;  // ~3.6e13 tets: would not end inside Gmsh
+  try {
+    tetrahedralize({s}, o);
+    FAIL("no LimitError");
+  } catch (const LimitError& e) {
+    CHECK(e.limit() == "max-elements");
+    CHECK(std::string(e.what()).find("tetrahedra") != std::string::npos);
+  }
+  o.element_size = 0;
+  o.surface_prep.remesh.target_edge_length = 0.001;  // the remeshed surface is refused first
+  CHECK(error_of([&] { tetrahedralize({s}, o); }).find("triangles") != std::string::npos);
+  geo::Mesh far = s;
+  far.V *= 1e35;
+  CHECK(error_of([&] { tetrahedralize({far}, {}); }).find("coordinates up to") != std::string::npos);
+  // Within the estimate's limit, the mesh is made.
+  o = TetraOptions{};
+  o.element_size = 2.0;
+  o.max_elements = 2.0 * estimated_tets(s, 2.0);
+  CHECK(tetrahedralize({s}, o).T.rows() > 0);
 }
