@@ -2,6 +2,8 @@
 
 #include <cctype>
 #include <charconv>
+#include <cmath>
+#include <type_traits>
 #include <cstdio>
 #include <iostream>
 #include <sstream>
@@ -11,16 +13,35 @@ namespace pm::cli {
 namespace {
 
 template <class T>
-T parse_number(const std::string& option, const std::string& text) {
+T parse_number(const std::string& option, const std::string& text, const Range& range) {
   T value{};
   const char* end = text.data() + text.size();
   auto [ptr, ec] = std::from_chars(text.data(), end, value);
+  if (ec == std::errc::result_out_of_range)
+    throw UsageError("--" + option + ": " + text + " is out of range" +
+                     (range.text().empty() ? std::string() : " (expected " + range.text() + ")"));
   if (ec != std::errc() || ptr != end || text.empty())
     throw UsageError("--" + option + ": expected a number, got '" + text + "'");
+  if constexpr (std::is_floating_point_v<T>)
+    if (!std::isfinite(value)) throw UsageError("--" + option + ": expected a finite number, got '" + text + "'");
+  if (!range.contains(static_cast<double>(value)))
+    throw UsageError("--" + option + ": must be " + range.text() + ", got " + text);
   return value;
 }
 
+std::string activity;  // note_activity
+
 }  // namespace
+
+std::string Range::text() const {
+  const bool low = std::isfinite(min), high = std::isfinite(max);
+  if (low && high) return "in [" + number_text(min) + ", " + number_text(max) + "]";
+  if (low) return (min_exclusive ? "> " : ">= ") + number_text(min);
+  if (high) return "<= " + number_text(max);
+  return "";
+}
+
+void note_activity(const std::string& what) { activity = what; }
 
 ArgParser::ArgParser(std::string command, std::string summary)
     : command_(std::move(command)), summary_(std::move(summary)) {}
@@ -32,13 +53,13 @@ void ArgParser::positional(const std::string& name, const std::string& help, std
 
 void ArgParser::option(const std::string& name, char short_name, const std::string& metavar,
                        const std::string& help, std::string* out) {
-  options_.push_back({name, short_name, metavar, help, *out, [out](const std::string& v) { *out = v; }});
+  options_.push_back({name, short_name, metavar, help, *out, "", [out](const std::string& v) { *out = v; }});
 }
 
 void ArgParser::option(const std::string& name, char short_name, const std::string& metavar,
-                       const std::string& help, int* out) {
-  options_.push_back({name, short_name, metavar, help, std::to_string(*out),
-                      [out, name](const std::string& v) { *out = parse_number<int>(name, v); }});
+                       const std::string& help, int* out, Range range) {
+  options_.push_back({name, short_name, metavar, help, std::to_string(*out), range.text(),
+                      [out, name, range](const std::string& v) { *out = parse_number<int>(name, v, range); }});
 }
 
 std::string number_text(double value) {
@@ -48,19 +69,19 @@ std::string number_text(double value) {
 }
 
 void ArgParser::option(const std::string& name, char short_name, const std::string& metavar,
-                       const std::string& help, double* out) {
-  options_.push_back({name, short_name, metavar, help, number_text(*out),
-                      [out, name](const std::string& v) { *out = parse_number<double>(name, v); }});
+                       const std::string& help, double* out, Range range) {
+  options_.push_back({name, short_name, metavar, help, number_text(*out), range.text(),
+                      [out, name, range](const std::string& v) { *out = parse_number<double>(name, v, range); }});
 }
 
 void ArgParser::option(const std::string& name, char short_name, const std::string& metavar,
-                       const std::string& help, std::uint64_t* out) {
-  options_.push_back({name, short_name, metavar, help, std::to_string(*out),
-                      [out, name](const std::string& v) { *out = parse_number<std::uint64_t>(name, v); }});
+                       const std::string& help, std::uint64_t* out, Range range) {
+  options_.push_back({name, short_name, metavar, help, std::to_string(*out), range.text(),
+                      [out, name, range](const std::string& v) { *out = parse_number<std::uint64_t>(name, v, range); }});
 }
 
 void ArgParser::flag(const std::string& name, const std::string& help, bool* out) {
-  options_.push_back({name, 0, "", help, "", [out](const std::string&) { *out = true; }});
+  options_.push_back({name, 0, "", help, "", "", [out](const std::string&) { *out = true; }});
 }
 
 ArgParser::Option* ArgParser::find_long(const std::string& name) {
@@ -160,7 +181,8 @@ std::string ArgParser::usage() const {
     out << "--" << o.name;
     if (!o.metavar.empty()) out << ' ' << o.metavar;
     out << "\n      " << o.help;
-    if (!o.metavar.empty() && !o.default_text.empty()) out << " (default: " << o.default_text << ")";
+    if (!o.metavar.empty() && !o.default_text.empty())
+      out << " (default: " << o.default_text << (o.range_text.empty() ? "" : "; " + o.range_text) << ")";
     out << "\n";
   }
   return out.str();
@@ -172,6 +194,9 @@ int run_guarded(const std::string& command, const std::function<int()>& body) {
   } catch (const UsageError& e) {
     std::cerr << "pelvimesh " << command << ": " << e.what() << "\n";
     return ExitCode::usage;
+  } catch (const LimitError& e) {
+    std::cerr << "pelvimesh " << command << ": error: " << e.what() << " (raise it with --" << e.limit() << ")\n";
+    return ExitCode::failure;
   } catch (const InputError& e) {
     std::cerr << "pelvimesh " << command << ": error: " << e.what() << "\n";
     return ExitCode::failure;
@@ -179,7 +204,8 @@ int run_guarded(const std::string& command, const std::function<int()>& body) {
     std::cerr << "pelvimesh " << command << ": internal error: " << e.what() << "\n";
     return ExitCode::internal;
   } catch (const std::bad_alloc&) {
-    std::cerr << "pelvimesh " << command << ": error: out of memory\n";
+    std::cerr << "pelvimesh " << command << ": error: out of memory"
+              << (activity.empty() ? std::string() : " while " + activity) << "\n";
     return ExitCode::failure;
   } catch (const std::exception& e) {
     std::cerr << "pelvimesh " << command << ": error: " << e.what() << "\n";

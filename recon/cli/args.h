@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,20 @@ namespace pm::cli {
 enum ExitCode : int { ok = 0, failure = 1, usage = 2, internal = 3 };
 
 using pm::UsageError;  // common/error.h: exit code 2
+
+// The values a numeric option accepts, checked as it is parsed: outside them, a UsageError naming
+// the option. A double option is also always finite (no inf or nan).
+struct Range {
+  double min = -std::numeric_limits<double>::infinity(), max = std::numeric_limits<double>::infinity();
+  bool min_exclusive = false;
+
+  static Range any() { return {}; }
+  static Range at_least(double v) { return {v}; }
+  static Range positive() { return {0.0, std::numeric_limits<double>::infinity(), true}; }
+  static Range between(double lo, double hi) { return {lo, hi}; }
+  bool contains(double v) const { return (min_exclusive ? v > min : v >= min) && v <= max; }
+  std::string text() const;  // "> 0", ">= 1", "in [0, 1]"; empty for any()
+};
 
 class ArgParser {
 public:
@@ -29,11 +44,11 @@ public:
   void option(const std::string& name, char short_name, const std::string& metavar, const std::string& help,
               std::string* out);
   void option(const std::string& name, char short_name, const std::string& metavar, const std::string& help,
-              int* out);
+              int* out, Range range = {});
   void option(const std::string& name, char short_name, const std::string& metavar, const std::string& help,
-              double* out);
+              double* out, Range range = {});
   void option(const std::string& name, char short_name, const std::string& metavar, const std::string& help,
-              std::uint64_t* out);
+              std::uint64_t* out, Range range = {});
   // A switch without a value.
   void flag(const std::string& name, const std::string& help, bool* out);
 
@@ -51,6 +66,7 @@ private:
     std::string metavar;  // empty for flags
     std::string help;
     std::string default_text;
+    std::string range_text;  // "" or e.g. ">= 0", printed as "(default: 2; >= 0)"
     std::function<void(const std::string&)> set;
     bool seen = false;
   };
@@ -70,7 +86,13 @@ private:
 // A number as the help texts and defaults print it (ostream's default format: 0.1, 2, -0.53).
 std::string number_text(double value);
 
-// Standard wrapper for a subcommand body: maps exceptions to one stderr line and an exit code.
+// Standard wrapper for a subcommand body: maps exceptions to one stderr line and an exit code. A
+// LimitError says which option raises the limit; running out of memory says what the command
+// was doing (note_activity).
 int run_guarded(const std::string& command, const std::function<int()>& body);
+
+// What the command is doing now, e.g. "reading mask.nii.gz", for the one line printed if memory
+// runs out; the last note stands until the next one.
+void note_activity(const std::string& what);
 
 }  // namespace pm::cli

@@ -40,22 +40,24 @@ int run_demo(int argc, char** argv) {
     args.option("out-dir", 0, "DIR", "where the outputs go", &out_dir);
     args.option("seed", 0, "S", "seed of the phantom subject and of the fit's point sampling", &seed);
     args.option("json", 0, "FILE", "JSON summary (default: DIR/demo.json)", &json_path);
-    args.option("threads", 0, "N", "worker threads (0: all cores)", &threads);
+    args.option("threads", 0, "N", "worker threads (0: all cores)", &threads, Range::at_least(0));
     args.flag("force", "replace outputs of an earlier run", &force);
     if (!args.parse(argc, argv, 2)) return 0;
     if (input.empty() && !labels_text.empty()) throw UsageError("--labels needs --input MASK");
     if (json_path.empty()) json_path = (fs::path(out_dir) / "demo.json").string();
     ThreadLimit limit(threads);
 
-    // The organs, their label map and (for the phantom) their true surfaces.
+    // The organs, their label map and (for the phantom) their true surfaces. The phantom is one of
+    // the outputs: staged with the others, and read from memory as the files will hold it.
     std::vector<Organ> organs;
     std::vector<std::string> truth_files;
+    std::vector<geo::Mesh> truths;
     const std::string phantom_dir = (fs::path(out_dir) / "phantom").string();
     phantom::CohortOptions cohort;
     cohort.subjects = 1;
     cohort.seed = seed;
-    cohort.overwrite = force ? Overwrite::allow : Overwrite::refuse;
-    if (input.empty()) {
+    const bool generated = input.empty();
+    if (generated) {
       input = (fs::path(phantom_dir) / phantom::subject_id(0, 1) / "labels.nii.gz").string();
       for (const phantom::Organ o : phantom::kOrgans) {
         organs.push_back({phantom::organ_name(o), {cohort.phantom.labels[int(o)]}});
@@ -64,48 +66,57 @@ int run_demo(int argc, char** argv) {
     } else if (!labels_text.empty()) {
       organs = parse_organs("", labels_text);
     }
-    std::vector<std::string> inputs{input};
-    ensure_directory(out_dir);
+    OutputSet outputs(overwrite_if(force), generated ? std::vector<std::string>{} : std::vector<std::string>{input});
+    outputs.directory(out_dir, "--out-dir");
     auto output_of = [&](const std::string& organ, recon::DemoMethod m) {
       return (fs::path(out_dir) / (organ + "_" + recon::demo_method_name(m) + ".stl")).string();
     };
     for (const auto& o : organs)
-      for (const recon::DemoMethod m : recon::kDemoMethods) check_output(output_of(o.name, m), inputs, force);
-    check_output(json_path, inputs, force);
+      for (const recon::DemoMethod m : recon::kDemoMethods) mesh_output(outputs, output_of(o.name, m), "--out-dir");
+    json_output(outputs, json_path, "--json");
 
     Json summary = Json::object();
-    if (truth_files.empty()) {
+    geo::LabelMap labels;
+    if (!generated) {
       summary["input"] = input;
+      note_activity("reading " + input);
+      labels = geo::read_label_map(input);
     } else {
-      phantom::write_cohort(phantom_dir, cohort);
+      std::vector<phantom::Subject> subjects;
+      note_activity("generating the phantom");
+      phantom::write_cohort(outputs, phantom_dir, cohort, &subjects);
+      labels = std::move(subjects[0].labels);
+      // The true surfaces as the STL files store them (floats, equal vertices welded).
+      for (const phantom::Organ o : phantom::kOrgans)
+        truths.push_back(geo::read_stl(geo::write_stl(subjects[0].surfaces[int(o)], geo::MeshEncoding::binary),
+                                       truth_files[int(o)]));
       summary["phantom"] = phantom_dir;
       summary["seed"] = static_cast<unsigned long long>(seed);
       summary["input"] = input;
     }
-    geo::NiftiInfo info;
-    const geo::LabelMap labels = geo::read_label_map(input, &info);
     const auto stats = geo::label_stats(labels);
-    if (stats.empty()) throw FileError(input, "the mask is empty");
+    if (stats.empty()) throw FileError(input, "no labels: the mask is empty");
     if (organs.empty())
       for (const auto& s : stats) {
         organs.push_back({"label" + std::to_string(s.label), {s.label}});
-        for (const recon::DemoMethod m : recon::kDemoMethods) check_output(output_of(organs.back().name, m), inputs, force);
+        for (const recon::DemoMethod m : recon::kDemoMethods)
+          mesh_output(outputs, output_of(organs.back().name, m), "--out-dir");
       }
     std::cout << "pelvimesh demo: " << input << (truth_files.empty() ? "" : " (generated phantom, seed " + std::to_string(seed) + ")")
-              << "\n  " << info.dim[0] << " x " << info.dim[1] << " x " << info.dim[2] << " voxels, " << info.orientation
-              << "\n";
+              << "\n  " << labels.dims[0] << " x " << labels.dims[1] << " x " << labels.dims[2] << " voxels, "
+              << geo::orientation_code(labels.voxel_to_world) << "\n";
 
     recon::DemoOptions options;
     options.fit.seed = seed;
     Json organ_json = Json::array();
     std::vector<std::pair<std::string, geo::Mesh>> meshes;
+    std::vector<std::string> warnings;  // printed once the outputs are in place
     for (std::size_t k = 0; k < organs.size(); ++k) {
       const Organ& organ = organs[k];
-      geo::Mesh truth;
-      if (!truth_files.empty()) truth = geo::read_mesh(truth_files[k]);
+      note_activity("reconstructing " + organ.name);
       const std::vector<recon::DemoResult> rows =
-          recon::demo_organ(labels, organ.labels, input, truth_files.empty() ? nullptr : &truth, options);
-      for (const auto& w : rows.front().warnings) std::cerr << "pelvimesh demo: " << organ.name << ": warning: " << w << "\n";
+          recon::demo_organ(labels, organ.labels, input, truths.empty() ? nullptr : &truths[k], options);
+      for (const auto& w : rows.front().warnings) warnings.push_back(organ.name + ": warning: " + w);
       std::printf("\n  %s (mask %.2f mL)\n  %-24s %8s %8s %10s %10s%s %9s %9s\n", organ.name.c_str(),
                   rows.front().facts.mask_volume_ml, "surface", "vertices", "faces", "volume mL", "native DSC",
                   truth_files.empty() ? "" : "  to truth mm", "FE-ready", "time ms");
@@ -129,10 +140,12 @@ int run_demo(int argc, char** argv) {
       o["surfaces"] = surfaces;
       organ_json.push_back(o);
     }
-    // Everything computed: now write, each file atomically.
-    for (const auto& [file, mesh] : meshes) geo::write_mesh(file, mesh);
+    // Everything computed: stage the surfaces and the summary, then commit all outputs together.
+    for (const auto& [file, mesh] : meshes) write_mesh(outputs, file, mesh);
     summary["organs"] = organ_json;
-    write_json(json_path, summary);
+    write_json(outputs, json_path, summary);
+    outputs.commit();
+    for (const auto& w : warnings) std::cerr << "pelvimesh demo: " << w << "\n";
     if (!truth_files.empty())
       std::cout << "\n  to truth: mean symmetric point-to-surface distance to the phantom's true surface ("
                 << options.distance_samples << " samples per surface)\n";

@@ -12,6 +12,7 @@
 #include "geometry/io/nifti.h"
 #include "recon/cli/args.h"
 #include "recon/cli/label_args.h"
+#include "recon/cli/limit_args.h"
 #include "recon/cli/outputs.h"
 #include "recon/fit.h"
 #include "recon/initial_surface.h"
@@ -47,6 +48,7 @@ int run_fit(int argc, char** argv) {
     std::string start_shape = options.start_shape == recon::FitStart::ellipsoid ? "ellipsoid" : "sphere";
     std::string target_surface = recon::default_fit_target == recon::SurfaceMethod::slice_interpolation ? "interpolated" : "mc";
     int threads = 0, log_every = 10;
+    Limits limits;
     bool strict = false, force = false, no_untangle = false;
     optim::ObjectiveWeights& weights = options.objective.weights;
     const optim::ObjectiveWeights paper;  // the paper's weights (optim/objective.h)
@@ -61,37 +63,42 @@ int run_fit(int argc, char** argv) {
     args.positional("MASK", "label map (.nii / .nii.gz)", &inputs);
     args.option("label", 0, "N[,M...]", "one organ made of these labels", &label);
     args.option("labels", 0, "NAME=N,...", "several organs, e.g. bladder=1,uterus=2,rectum=3", &labels);
-    args.option("iterations", 0, "N", "optimisation steps", &options.iterations);
-    args.option("template-level", 0, "L", "icosphere level of the template (4: 2562 vertices)", &options.template_level);
+    args.option("iterations", 0, "N", "optimisation steps", &options.iterations, Range::at_least(0));
+    args.option("template-level", 0, "L", "icosphere level of the template (4: 2562 vertices)", &options.template_level,
+                Range::between(1, 6));
     args.option("optimizer", 0, "NAME", "adam or sgd (momentum " + number_text(options.momentum) + ")", &optimizer);
-    args.option("lr", 0, "RATE", "learning rate", &options.learning_rate);
+    args.option("lr", 0, "RATE", "learning rate", &options.learning_rate, Range::positive());
     args.option("seed", 0, "S", "seed of the point sampling", &options.seed);
     args.option("edge-weight", 0, "W", "weight of the edge-length term (alpha; the paper: " + number_text(paper.edge) + ")",
-                &weights.edge);
+                &weights.edge, Range::at_least(0));
     args.option("laplacian-weight", 0, "W",
-                "weight of the Laplacian term (beta; the paper: " + number_text(paper.laplacian) + ")", &weights.laplacian);
+                "weight of the Laplacian term (beta; the paper: " + number_text(paper.laplacian) + ")", &weights.laplacian,
+                Range::at_least(0));
     args.option("normal-weight", 0, "W", "weight of the normal term (gamma; the paper: " + number_text(paper.normal) + ")",
-                &weights.normal);
-    args.option("consistency-weight", 0, "W", "weight of the normal-consistency regulariser", &weights.normal_consistency);
+                &weights.normal, Range::at_least(0));
+    args.option("consistency-weight", 0, "W", "weight of the normal-consistency regulariser", &weights.normal_consistency,
+                Range::at_least(0));
     args.option("start", 0, "SHAPE", "sphere, or ellipsoid (the template stretched along the organ's principal axes)",
                 &start_shape);
-    args.option("coarse-levels", 0, "N", "fit N coarser icosphere levels first (coarse-to-fine)", &options.coarse_levels);
+    args.option("coarse-levels", 0, "N", "fit N coarser icosphere levels first (coarse-to-fine)", &options.coarse_levels,
+                Range::at_least(0));
     args.flag("no-untangle", "keep self-intersections the optimiser left (default: smooth them away locally)",
               &no_untangle);
     args.option("polish", 0, "N", "after untangling, N more steps from the untangled surface, kept if it stays clean (0: off)",
-                &options.polish_iterations);
+                &options.polish_iterations, Range::at_least(0));
     args.option("target", 0, "SURFACE",
                 "initial surface fitted: interpolated (shape-based slice interpolation) or mc (marching cubes)",
                 &target_surface);
     args.option("output", 'o', "OUT", "surface file for a single organ (.stl, .obj, .ply, .off, .vtk)", &output);
     args.option("out-dir", 0, "DIR", "directory for one NAME.stl per organ", &out_dir);
     args.option("log", 0, "FILE", "convergence log as CSV (terms and DSC vs the mask)", &log_path);
-    args.option("log-every", 0, "K", "iterations between log rows", &log_every);
+    args.option("log-every", 0, "K", "iterations between log rows", &log_every, Range::at_least(1));
     args.option("json", 0, "FILE", "JSON summary per organ", &json_path);
     args.option("tetra", 0, "MODEL", "also fill the fitted surfaces with tetrahedra: one model, one named volume per organ "
                 "(.msh, .vtk, .inp; pelvimesh tetra's defaults)", &tetra_path);
     args.option("tetra-quality", 0, "FILE", "element quality of the --tetra model as JSON", &tetra_quality);
-    args.option("threads", 0, "N", "worker threads (0: all cores)", &threads);
+    args.option("threads", 0, "N", "worker threads (0: all cores)", &threads, Range::at_least(0));
+    limit_options(args, limits, {LimitKind::image, LimitKind::voxels, LimitKind::elements});
     args.flag("strict", "fail when a mask has several components", &strict);
     args.flag("force", "replace existing output files", &force);
     if (!args.parse(argc, argv, 2)) return 0;
@@ -103,36 +110,33 @@ int run_fit(int argc, char** argv) {
     else if (start_shape == "ellipsoid") options.start_shape = recon::FitStart::ellipsoid;
     else throw UsageError("--start: expected sphere or ellipsoid, got '" + start_shape + "'");
     options.untangle = !no_untangle;
-    if (options.iterations < 0) throw UsageError("--iterations must be >= 0");
-    if (options.coarse_levels < 0) throw UsageError("--coarse-levels must be >= 0");
-    if (options.template_level < 1 || options.template_level > 6) throw UsageError("--template-level must be 1..6");
-    if (output.empty() == out_dir.empty()) throw UsageError("give exactly one of -o OUT or --out-dir DIR");
-    if (!output.empty() && organs.size() != 1) throw UsageError("-o takes one organ; use --out-dir for several");
-    std::vector<std::string> outputs;
-    for (const auto& o : organs)
-      outputs.push_back(output.empty() ? (std::filesystem::path(out_dir) / (o.name + ".stl")).string() : output);
-    if (!out_dir.empty()) ensure_directory(out_dir);
-    for (const auto& o : outputs) check_output(o, inputs, force);
-    if (!log_path.empty()) check_output(log_path, inputs, force);
-    if (!json_path.empty()) check_output(json_path, inputs, force);
-    if (!tetra_quality.empty() && tetra_path.empty()) throw UsageError("--tetra-quality needs --tetra MODEL");
-    if (!tetra_path.empty()) {
-      const std::string ext = std::filesystem::path(tetra_path).extension().string();
-      if (ext != ".msh" && ext != ".vtk" && ext != ".inp" && ext != ".MSH" && ext != ".VTK" && ext != ".INP")
-        throw UsageError("--tetra: expected a .msh, .vtk or .inp file, got '" + tetra_path + "'");
-      check_output(tetra_path, inputs, force);
-    }
-    if (!tetra_quality.empty()) check_output(tetra_quality, inputs, force);
-    options.log_every = log_path.empty() ? 0 : std::max(1, log_every);
-    ThreadLimit limit(threads);
-
-    const std::string& mask_path = inputs[0];
-    const geo::LabelMap label_map = geo::read_label_map(mask_path);
     recon::InitialSurfaceOptions surface_options;
     if (target_surface == "interpolated") surface_options.method = recon::SurfaceMethod::slice_interpolation;
     else if (target_surface == "mc") surface_options.method = recon::SurfaceMethod::marching_cubes;
     else throw UsageError("--target: expected interpolated or mc, got '" + target_surface + "'");
     surface_options.strict = strict;
+    surface_options.max_voxels = limits.voxels;
+    if (output.empty() == out_dir.empty()) throw UsageError("give exactly one of -o OUT or --out-dir DIR");
+    if (!output.empty() && organs.size() != 1) throw UsageError("-o takes one organ; use --out-dir for several");
+    if (!tetra_quality.empty() && tetra_path.empty()) throw UsageError("--tetra-quality needs --tetra MODEL");
+    OutputSet files(overwrite_if(force), inputs);
+    if (!out_dir.empty()) files.directory(out_dir, "--out-dir");
+    std::vector<std::string> outputs;
+    for (const auto& o : organs) {
+      outputs.push_back(output.empty() ? (std::filesystem::path(out_dir) / (o.name + ".stl")).string() : output);
+      mesh_output(files, outputs.back(), output.empty() ? "--out-dir" : "-o");
+    }
+    csv_output(files, log_path, "--log");
+    json_output(files, json_path, "--json");
+    tet_output(files, tetra_path, "--tetra");
+    json_output(files, tetra_quality, "--tetra-quality");
+    options.log_every = log_path.empty() ? 0 : log_every;
+    ThreadLimit limit(threads);
+
+    const std::string& mask_path = inputs[0];
+    note_activity("reading " + mask_path);
+    const geo::LabelMap label_map = geo::read_label_map(mask_path, nullptr, limits.nifti());
+    std::vector<std::string> warnings_seen;  // printed once the outputs are in place
     const bool terminal = stderr_is_terminal();
     std::vector<std::pair<std::string, recon::FitResult>> fits;
     std::vector<geo::Mesh> meshes;
@@ -141,8 +145,9 @@ int run_fit(int argc, char** argv) {
     Json organ_json = Json::array();
     for (std::size_t k = 0; k < organs.size(); ++k) {
       const Organ& organ = organs[k];
+      note_activity("fitting " + organ.name + " of " + mask_path);
       const recon::InitialSurface initial = recon::initial_surface(label_map, organ.labels, mask_path, surface_options);
-      for (const auto& w : initial.warnings) std::cerr << "pelvimesh fit: " << organ.name << ": warning: " << w << "\n";
+      for (const auto& w : initial.warnings) warnings_seen.push_back(organ.name + ": warning: " + w);
       recon::FitProgress progress;
       if (terminal)
         progress = [&](int it, double loss) {
@@ -152,14 +157,15 @@ int run_fit(int argc, char** argv) {
       recon::FitResult fit = recon::fit_template(initial.mesh, options, &initial.mask, nullptr, progress);
       if (terminal) std::fprintf(stderr, "\r%*s\r", 70, "");
       const recon::SurfaceFacts facts = recon::surface_facts(fit.mesh, initial.mask);
-      if (fit.untangle_events > 0)
-        std::cerr << "pelvimesh fit: " << organ.name << ": warning: the optimiser folded the surface; untangled "
-                  << fit.self_intersections_fitted << " self-intersecting face pairs in " << fit.untangle_events
-                  << " round(s), moving vertices by at most " << fit.untangle_displacement / fit.frame.scale << " mm; "
-                  << fit.self_intersections << " pairs left\n";
+      if (fit.untangle_events > 0) {
+        std::ostringstream w;
+        w << organ.name << ": warning: the optimiser folded the surface; untangled " << fit.self_intersections_fitted
+          << " self-intersecting face pairs in " << fit.untangle_events << " round(s), moving vertices by at most "
+          << fit.untangle_displacement / fit.frame.scale << " mm; " << fit.self_intersections << " pairs left";
+        warnings_seen.push_back(w.str());
+      }
       if (!facts.report.fe_ready())
-        std::cerr << "pelvimesh fit: " << organ.name << ": warning: the result is not FE-ready: " << facts.report.summary()
-                  << "\n";
+        warnings_seen.push_back(organ.name + ": warning: the result is not FE-ready: " + facts.report.summary());
       std::printf("%-10s %5d vertices  %8.2f mL (mask %.2f)  native DSC %.4f  loss %.4g  %d iterations  %.2f s%s\n",
                   organ.name.c_str(), facts.vertices, facts.volume_ml, facts.mask_volume_ml, facts.native_dsc,
                   fit.final_terms.total, fit.iterations, fit.seconds, facts.report.fe_ready() ? "" : "  NOT FE-ready");
@@ -181,30 +187,37 @@ int run_fit(int argc, char** argv) {
       meshes.push_back(fit.mesh);
       fits.emplace_back(organ.name, std::move(fit));
     }
-    // Everything computed: now write, each file atomically.
-    for (std::size_t k = 0; k < organs.size(); ++k) geo::write_mesh(outputs[k], meshes[k]);
-    if (!log_path.empty()) write_file_atomic(log_path, convergence_csv(fits));
+    // Everything computed: stage every output, then commit them together.
+    for (std::size_t k = 0; k < organs.size(); ++k) write_mesh(files, outputs[k], meshes[k]);
+    if (!log_path.empty()) files.write(log_path, convergence_csv(fits));
     summary["organs"] = organ_json;
-    if (!json_path.empty()) write_json(json_path, summary);
+    write_json(files, json_path, summary);
+    std::string tetra_line;
     if (!tetra_path.empty()) {
       tetra::TetraOptions tetra_options;
       for (const auto& o : organs) tetra_options.names.push_back(o.name);
+      tetra_options.max_elements = limits.elements;
       tetra::TetraLog tetra_log;
+      note_activity("meshing the fitted surfaces with tetrahedra");
       const tetra::TetMesh model = tetra::tetrahedralize(meshes, tetra_options, &tetra_log);
       const tetra::QualityReport report = tetra::quality_report(model);
-      tetra::write_tet_mesh(tetra_path, model);
-      std::printf("%s: %d nodes, %d tets, %zu volume(s) | SICN min %.3f, mean of 10 worst %.3f | SIGE min %.3f | "
-                  "gamma min %.3f | %d inverted\n",
-                  tetra_path.c_str(), report.num_nodes, report.num_tets, meshes.size(), report.sicn.min,
-                  report.sicn.mean_worst10, report.sige.min, report.gamma.min, report.inverted);
-      if (!tetra_quality.empty()) {
-        Json j = tetra::to_json(report);
-        j["input"] = mask_path;
-        j["output"] = tetra_path;
-        j["improvement"] = tetra::to_json(tetra_log);
-        write_json(tetra_quality, j);
-      }
+      files.write_with(tetra_path, [&](const std::string& tmp) { tetra::write_tet_mesh(tmp, model); });
+      char line[256];
+      std::snprintf(line, sizeof line,
+                    "%s: %d nodes, %d tets, %zu volume(s) | SICN min %.3f, mean of 10 worst %.3f | SIGE min %.3f | "
+                    "gamma min %.3f | %d inverted\n",
+                    tetra_path.c_str(), report.num_nodes, report.num_tets, meshes.size(), report.sicn.min,
+                    report.sicn.mean_worst10, report.sige.min, report.gamma.min, report.inverted);
+      tetra_line = line;
+      Json j = tetra::to_json(report);
+      j["input"] = mask_path;
+      j["output"] = tetra_path;
+      j["improvement"] = tetra::to_json(tetra_log);
+      write_json(files, tetra_quality, j);
     }
+    files.commit();
+    for (const auto& w : warnings_seen) std::cerr << "pelvimesh fit: " << w << "\n";
+    std::fputs(tetra_line.c_str(), stdout);
     return 0;
   });
 }

@@ -13,6 +13,7 @@
 #include "geometry/mesh_measures.h"
 #include "recon/cli/args.h"
 #include "recon/cli/file_kind.h"
+#include "recon/cli/limit_args.h"
 #include "recon/cli/outputs.h"
 
 namespace pm::cli {
@@ -25,16 +26,12 @@ std::string fmt(double v, int precision = 6) {
   return buffer;
 }
 
-Json nifti_info(const std::string& path, std::ostream& out) {
-  // One read for a label map (header and voxels); a scalar image is read again for its header.
+Json nifti_info(const std::string& path, std::ostream& out, const Limits& limits) {
+  // One read of the header and the voxels, counted without building the label map: at most twice
+  // the size the header declares (geometry/io/nifti.h).
   geo::NiftiInfo info;
-  std::optional<std::vector<geo::LabelStat>> stats;
-  try {
-    stats = geo::label_stats(geo::read_label_map(path, &info));
-  } catch (const FileError&) {
-    info = geo::read_nifti_info(path);  // throws if the file itself is bad
-    if (info.datatype != geo::NiftiDatatype::float32 && info.datatype != geo::NiftiDatatype::float64) throw;
-  }
+  note_activity("reading " + path);
+  const std::optional<std::vector<geo::LabelStat>> stats = geo::read_label_stats(path, &info, limits.nifti());
   Json j = Json::object();
   j["file"] = path;
   j["type"] = "nifti";
@@ -73,6 +70,8 @@ Json nifti_info(const std::string& path, std::ostream& out) {
     out << "  a scalar image (not a label map)\n";
   }
   j["labels"] = labels;
+  j["trailing_data"] = info.trailing_data;
+  if (info.trailing_data) out << "  note: the file goes on past the voxels the header declares (not read)\n";
   return j;
 }
 
@@ -120,28 +119,32 @@ int run_info(int argc, char** argv) {
     std::string json_path;
     bool force = false;
     int threads = 0;
+    Limits limits;
     ArgParser args("info", "Describes a NIfTI label map (dims, spacing, orientation, affine, labels with voxel counts\n"
                            "and volumes) or a surface mesh (counts, closed/manifold/genus/orientation, area, volume,\n"
                            "self-intersections).");
     args.positional("FILE", "a .nii/.nii.gz image or a .stl/.obj/.ply/.off/.vtk mesh", &files, 1, -1);
     args.option("json", 0, "FILE", "also write the facts as JSON (an array, one entry per input)", &json_path);
-    args.option("threads", 0, "N", "worker threads (0: all cores)", &threads);
+    args.option("threads", 0, "N", "worker threads (0: all cores)", &threads, Range::at_least(0));
     args.flag("force", "replace an existing JSON file", &force);
+    limit_options(args, limits, {LimitKind::image});
     if (!args.parse(argc, argv, 2)) return 0;
-    if (!json_path.empty()) check_output(json_path, files, force);
+    OutputSet outputs(overwrite_if(force), files);
+    json_output(outputs, json_path, "--json");
     ThreadLimit limit(threads);
     Json all = Json::array();
     for (const auto& f : files) {
       std::ostringstream text;
       switch (file_kind(f)) {
-        case FileKind::nifti: all.push_back(nifti_info(f, text)); break;
+        case FileKind::nifti: all.push_back(nifti_info(f, text, limits)); break;
         case FileKind::mesh: all.push_back(mesh_info(f, text)); break;
         case FileKind::unknown:
           throw FileError(f, "unknown file type (expected .nii, .nii.gz, .stl, .obj, .ply, .off or .vtk)");
       }
       std::cout << text.str();
     }
-    if (!json_path.empty()) write_json(json_path, all);
+    write_json(outputs, json_path, all);
+    outputs.commit();
     return 0;
   });
 }

@@ -34,22 +34,19 @@ int run_phantom(int argc, char** argv) {
     double obliquity = defaults.mri.max_obliquity_deg;
     int threads = 0, supersample = defaults.supersample;
     bool force = false;
-    args.option("subjects", 'n', "N", "number of subjects", &subjects);
+    args.option("subjects", 'n', "N", "number of subjects", &subjects, Range::between(1, 100000));
     args.option("seed", 0, "S", "random seed: the same seed gives the same bytes", &seed);
     args.option("noise", 0, "LEVEL", "segmentation-like imperfections: none, mild or strong", &noise);
     args.option("labels", 0, "B,U,R", "labels of the bladder, uterus and rectum", &labels);
-    args.option("obliquity", 0, "DEG", "largest random tilt of the acquisition (0: axis-aligned)", &obliquity);
-    args.option("supersample", 0, "S", "partial-volume samples per voxel axis (1..16)", &supersample);
-    args.option("threads", 0, "N", "worker threads (0: all cores)", &threads);
+    args.option("obliquity", 0, "DEG", "largest random tilt of the acquisition (0: axis-aligned)", &obliquity,
+                Range::between(0, 15));
+    args.option("supersample", 0, "S", "partial-volume samples per voxel axis", &supersample, Range::between(1, 16));
+    args.option("threads", 0, "N", "worker threads (0: all cores)", &threads, Range::at_least(0));
     args.option("output", 'o', "DIR", "output directory", &out);
     args.flag("force", "overwrite existing outputs", &force);
     args.option("json", 0, "FILE", "also write the manifest (DIR/cohort.json) to FILE", &json_path);
     if (!args.parse(argc, argv, 2)) return 0;
     if (out.empty()) throw UsageError("missing -o DIR (see pelvimesh phantom --help)");
-    if (subjects < 1) throw UsageError("--subjects: must be >= 1");
-    if (supersample < 1 || supersample > 16) throw UsageError("--supersample: must be in [1, 16]");
-    if (!(obliquity >= 0.0 && obliquity <= 15.0)) throw UsageError("--obliquity: must be in [0, 15] degrees");
-    if (!json_path.empty()) check_output(json_path, {}, force);
 
     std::vector<int> ids;
     try {
@@ -67,7 +64,9 @@ int run_phantom(int argc, char** argv) {
     options.phantom.noise = parse_noise(noise);
     options.phantom.mri.max_obliquity_deg = obliquity;
     options.phantom.supersample = supersample;
-    options.overwrite = force ? Overwrite::allow : Overwrite::refuse;
+    OutputSet outputs(overwrite_if(force));
+    outputs.directory(out, "-o");  // first: --json may name a file inside it
+    json_output(outputs, json_path, "--json");
     if (stderr_is_terminal())
       options.progress = [](int done, int total) {
         std::fprintf(stderr, "\rphantom: %d/%d subjects", done, total);
@@ -75,8 +74,9 @@ int run_phantom(int argc, char** argv) {
         std::fflush(stderr);
       };
     ThreadLimit limit(threads);
-    const Json manifest = phantom::write_cohort(out, options);
-    if (!json_path.empty()) write_json(json_path, manifest);
+    const Json manifest = phantom::write_cohort(outputs, out, options);
+    write_json(outputs, json_path, manifest);
+    outputs.commit();
     return 0;
   });
 }

@@ -1,11 +1,14 @@
 #include <cstdio>
+#include <iostream>
 
 #include "common/json.h"
 #include "common/parallel.h"
 #include "geometry/io/mesh_io.h"
 #include "geometry/io/nifti.h"
 #include "geometry/mesh_measures.h"
+#include "geometry/mesh_checks.h"
 #include "recon/cli/args.h"
+#include "recon/cli/limit_args.h"
 #include "recon/cli/outputs.h"
 #include "recon/phantom/rasterize.h"
 
@@ -44,7 +47,8 @@ int run_rasterize(int argc, char** argv) {
                        "). Earlier meshes win where two claim a voxel.");
     std::vector<std::string> meshes;
     std::string like, out, labels_text, json_path;
-    bool sagittal = false, force = false;
+    bool sagittal = false, force = false, allow_open = false;
+    Limits limits;
     double obliquity = mri_defaults.max_obliquity_deg;
     int supersample = phantom::RasterizeOptions{}.supersample, threads = 0;
     std::uint64_t seed = 0;
@@ -52,45 +56,75 @@ int run_rasterize(int argc, char** argv) {
     args.option("like", 0, "REF", "use the grid (dims and affine) of this NIfTI image", &like);
     args.flag("sagittal-mri", "use a sagittal T2 pelvic MRI grid placed around the meshes", &sagittal);
     args.option("labels", 0, "L1,L2,...", "label of each mesh (default 1, 2, ...)", &labels_text);
-    args.option("supersample", 0, "S", "partial-volume samples per voxel axis (1..16)", &supersample);
-    args.option("obliquity", 0, "DEG", "with --sagittal-mri: largest random tilt of the grid", &obliquity);
+    args.option("supersample", 0, "S", "partial-volume samples per voxel axis", &supersample, Range::between(1, 16));
+    args.option("obliquity", 0, "DEG", "with --sagittal-mri: largest random tilt of the grid", &obliquity,
+                Range::between(0, 15));
     args.option("seed", 0, "S", "random seed of the tilt", &seed);
-    args.option("threads", 0, "N", "worker threads (0: all cores)", &threads);
+    args.option("threads", 0, "N", "worker threads (0: all cores)", &threads, Range::at_least(0));
+    args.flag("allow-open", "rasterise open or self-intersecting meshes too (with a warning; the volume is then ill-defined)",
+              &allow_open);
+    limit_options(args, limits, {LimitKind::image, LimitKind::voxels});
     args.option("output", 'o', "MASK", "output label map (.nii or .nii.gz)", &out);
     args.flag("force", "overwrite an existing output", &force);
     args.option("json", 0, "FILE", "per-mesh volumes (mesh and mask) as JSON", &json_path);
     if (!args.parse(argc, argv, 2)) return 0;
     if (out.empty()) throw UsageError("missing -o MASK (see pelvimesh rasterize --help)");
     if (sagittal == !like.empty()) throw UsageError("give exactly one of --like REF and --sagittal-mri");
-    if (supersample < 1 || supersample > 16) throw UsageError("--supersample: must be in [1, 16]");
-    if (!(obliquity >= 0.0 && obliquity <= 15.0)) throw UsageError("--obliquity: must be in [0, 15] degrees");
     if (!sagittal && obliquity > 0.0) throw UsageError("--obliquity needs --sagittal-mri");
     const std::vector<int> labels = parse_labels(labels_text, meshes.size());
     std::vector<std::string> inputs = meshes;
     if (!like.empty()) inputs.push_back(like);
-    check_output(out, inputs, force);
-    if (!json_path.empty()) check_output(json_path, inputs, force);
+    OutputSet outputs(overwrite_if(force), inputs);
+    nifti_output(outputs, out, "-o");
+    json_output(outputs, json_path, "--json");
     ThreadLimit limit(threads);
 
     std::vector<geo::Mesh> loaded;
-    for (const auto& path : meshes) loaded.push_back(geo::read_mesh(path));
+    std::vector<std::string> warnings;
+    for (const auto& path : meshes) {
+      note_activity("reading " + path);
+      loaded.push_back(geo::read_mesh(path));
+      geo::check_coordinates_mm(loaded.back(), path);
+      // Inside and outside need a closed, non-self-intersecting surface (half a bladder would
+      // fill a box): refused, or rasterised with a warning under --allow-open.
+      const geo::MeshReport r = geo::check_mesh(loaded.back());
+      std::string problem;
+      if (r.boundary_edges > 0) problem = "not closed (" + std::to_string(r.boundary_edges) + " boundary edges)";
+      else if (r.non_manifold_edges > 0) problem = "not manifold (" + std::to_string(r.non_manifold_edges) + " edges)";
+      else if (!r.self_intersections.empty())
+        problem = "self-intersecting (" + std::to_string(r.self_intersections.size()) + " face pairs)";
+      if (!problem.empty() && !allow_open)
+        throw FileError(path, problem + ": rasterize needs closed surfaces (--allow-open takes it anyway)");
+      if (!problem.empty()) warnings.push_back(path + ": " + problem + ": its voxels are ill-defined");
+    }
     std::vector<const geo::Mesh*> pointers;
     for (const auto& m : loaded) pointers.push_back(&m);
     phantom::ImageGrid grid;
     if (sagittal) {
       phantom::SagittalMriOptions mri;
       mri.max_obliquity_deg = obliquity;
+      mri.max_voxels = limits.voxels;
       Rng rng(seed);
-      grid = phantom::sagittal_mri_grid(pointers, mri, rng);
+      std::string names;
+      for (const auto& m : meshes) names += (names.empty() ? "" : ", ") + m;
+      try {
+        grid = phantom::sagittal_mri_grid(pointers, mri, rng);
+      } catch (const LimitError& e) {
+        throw LimitError(names + ": " + e.what(), e.limit());
+      } catch (const InputError& e) {
+        throw InputError(names + ": " + e.what());
+      }
     } else {
-      const geo::NiftiInfo info = geo::read_nifti_info(like);
+      const geo::NiftiInfo info = geo::read_nifti_info(like, limits.nifti());
       grid.dims = {static_cast<int>(info.dim[0]), static_cast<int>(info.dim[1]), static_cast<int>(info.dim[2])};
       grid.voxel_to_world = info.voxel_to_world;
+      check_limit(static_cast<double>(info.dim[0]) * info.dim[1] * info.dim[2], limits.voxels, limit_voxels,
+                  like + ": its grid holds", "voxels");
     }
+    note_activity("rasterising into a " + std::to_string(grid.dims[0]) + " x " + std::to_string(grid.dims[1]) + " x " +
+                  std::to_string(grid.dims[2]) + " grid");
     const geo::LabelMap map = phantom::rasterize(pointers, labels, grid, {supersample});
-    geo::NiftiWriteOptions nifti;
-    nifti.overwrite = force ? Overwrite::allow : Overwrite::refuse;
-    geo::write_label_map(out, map, nifti);
+    outputs.write_with(out, [&](const std::string& tmp) { geo::write_label_map(tmp, map); });
     if (!json_path.empty()) {
       Json j = Json::object();
       j["output"] = out;
@@ -108,8 +142,10 @@ int run_rasterize(int argc, char** argv) {
         list.push_back(e);
       }
       j["meshes"] = list;
-      write_json(json_path, j);
+      write_json(outputs, json_path, j);
     }
+    outputs.commit();
+    for (const auto& w : warnings) std::cerr << "pelvimesh rasterize: warning: " << w << "\n";
     return 0;
   });
 }

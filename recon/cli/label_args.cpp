@@ -15,7 +15,8 @@ int parse_label(const std::string& text, const std::string& option) {
   int v = 0;
   auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
   if (ec != std::errc() || ptr != text.data() + text.size() || text.empty() || v < 0)
-    throw UsageError(option + ": expected a non-negative label number, got '" + text + "'");
+    throw UsageError(option + ": expected a positive label number, got '" + text + "'");
+  if (v == 0) throw UsageError(option + ": label 0 is the background, not an organ");
   return v;
 }
 

@@ -31,6 +31,35 @@ void ensure_directory(const std::string& dir) {
 
 void write_json(const std::string& path, const Json& json) { write_file_atomic(path, json.dump(2) + "\n"); }
 
+void mesh_output(OutputSet& outputs, const std::string& path, const std::string& what) {
+  outputs.file(path, what, {".stl", ".obj", ".ply", ".off", ".vtk"});
+}
+
+void nifti_output(OutputSet& outputs, const std::string& path, const std::string& what) {
+  if (!path.empty()) outputs.file(path, what, {".nii", ".nii.gz"});
+}
+
+void tet_output(OutputSet& outputs, const std::string& path, const std::string& what) {
+  if (!path.empty()) outputs.file(path, what, {".msh", ".vtk", ".inp"});
+}
+
+void json_output(OutputSet& outputs, const std::string& path, const std::string& what) {
+  if (!path.empty()) outputs.file(path, what, {".json"});
+}
+
+void csv_output(OutputSet& outputs, const std::string& path, const std::string& what) {
+  if (!path.empty()) outputs.file(path, what, {".csv"});
+}
+
+void write_mesh(const OutputSet& outputs, const std::string& path, const geo::Mesh& mesh,
+                const geo::MeshWriteOptions& options) {
+  outputs.write_with(path, [&](const std::string& tmp) { geo::write_mesh(tmp, mesh, options); });
+}
+
+void write_json(const OutputSet& outputs, const std::string& path, const Json& json) {
+  if (!path.empty()) outputs.write(path, json.dump(2) + "\n");
+}
+
 bool stderr_is_terminal() { return ::isatty(2) == 1; }
 
 }  // namespace pm::cli

@@ -113,24 +113,36 @@ std::string csv_number(double v) {
 }  // namespace
 
 Json write_cohort(const std::string& dir, const CohortOptions& options) {
+  OutputSet outputs(options.overwrite);
+  Json manifest = write_cohort(outputs, dir, options);
+  outputs.commit();
+  return manifest;
+}
+
+Json write_cohort(OutputSet& outputs, const std::string& dir, const CohortOptions& options,
+                  std::vector<Subject>* subjects) {
   const int n = options.subjects;
   if (n < 1) throw InputError("phantom: --subjects must be >= 1");
   const bool noisy = options.phantom.noise != NoiseLevel::none;
   const fs::path root(dir);
-  std::error_code ec;
-  if (fs::exists(root) && !fs::is_directory(root)) throw FileError(dir, "exists and is not a directory");
-  if (options.overwrite == Overwrite::refuse) {
-    std::vector<fs::path> outputs{root / "cohort.json", root / "cohort.csv"};
-    for (int i = 0; i < n; ++i) outputs.push_back(root / subject_id(i, n));
-    for (const auto& p : outputs)
-      if (fs::exists(p)) throw FileError(p.string(), "exists (use --force to overwrite)");
+  // Every output declared before any work: existing ones are refused now, not half-way.
+  outputs.directory(dir, "-o");
+  for (int i = 0; i < n; ++i) {
+    const fs::path sub = root / subject_id(i, n);
+    outputs.directory(sub.string(), "-o");
+    outputs.file((sub / "labels.nii.gz").string(), "-o");
+    if (noisy) outputs.file((sub / "labels_clean.nii.gz").string(), "-o");
+    else outputs.discard((sub / "labels_clean.nii.gz").string(), "-o");  // a noisy run's, now stale
+    for (Organ o : kOrgans) outputs.file((sub / (std::string(organ_name(o)) + ".stl")).string(), "-o");
+    outputs.file((sub / "params.json").string(), "-o");
   }
-  fs::create_directories(root, ec);
-  if (ec) throw FileError(dir, "cannot create directory: " + ec.message());
+  outputs.file((root / "cohort.json").string(), "-o");
+  outputs.file((root / "cohort.csv").string(), "-o");
 
   const std::vector<Split> split = assign_splits(n, options.seed);
   std::vector<Json> cases(n);
   std::vector<std::string> csv_rows(n);
+  if (subjects) subjects->assign(n, Subject{});
   std::mutex progress_mutex;
   int done = 0;
   parallel_for(n, 1, [&](std::ptrdiff_t begin, std::ptrdiff_t end) {
@@ -139,26 +151,23 @@ Json write_cohort(const std::string& dir, const CohortOptions& options) {
       const std::string id = subject_id(index, n);
       const Subject s = generate_subject(options.seed, index, options.phantom);
       const fs::path sub = root / id;
-      fs::create_directories(sub, ec);
       Json files = Json::object();
       geo::NiftiWriteOptions nifti;
       nifti.datatype = geo::LabelDatatype::uint8;
-      nifti.overwrite = options.overwrite;
       for (int l : options.phantom.labels)
         if (l > 255) nifti.datatype = geo::LabelDatatype::smallest;
-      geo::write_label_map((sub / "labels.nii.gz").string(), s.labels, nifti);
+      auto write_labels = [&](const std::string& name, const geo::LabelMap& map) {
+        outputs.write_with((sub / name).string(), [&](const std::string& tmp) { geo::write_label_map(tmp, map, nifti); });
+      };
+      write_labels("labels.nii.gz", s.labels);
       files["labels"] = id + "/labels.nii.gz";
       if (noisy) {
-        geo::write_label_map((sub / "labels_clean.nii.gz").string(), s.clean_labels, nifti);
+        write_labels("labels_clean.nii.gz", s.clean_labels);
         files["labels_clean"] = id + "/labels_clean.nii.gz";
-      } else {
-        std::error_code ignored;  // a noisy run's clean map, now stale (only reachable with overwrite)
-        fs::remove(sub / "labels_clean.nii.gz", ignored);
       }
       for (Organ o : kOrgans) {
         const std::string name = std::string(organ_name(o)) + ".stl";
-        write_file_atomic((sub / name).string(), geo::write_stl(s.surfaces[int(o)], geo::MeshEncoding::binary),
-                          options.overwrite);
+        outputs.write((sub / name).string(), geo::write_stl(s.surfaces[int(o)], geo::MeshEncoding::binary));
         files[organ_name(o)] = id + "/" + name;
       }
       files["params"] = id + "/params.json";
@@ -168,7 +177,7 @@ Json write_cohort(const std::string& dir, const CohortOptions& options) {
       params["grid"] = grid_json(s.labels);
       const std::array<double, 3> mask_ml = label_volumes_ml(s.clean_labels, options.phantom.labels);
       params["mask_volume_ml"] = organ_values(mask_ml);
-      write_file_atomic((sub / "params.json").string(), params.dump(2) + "\n", options.overwrite);
+      outputs.write((sub / "params.json").string(), params.dump(2) + "\n");
 
       Json c = Json::object();
       c["id"] = id;
@@ -188,6 +197,7 @@ Json write_cohort(const std::string& dir, const CohortOptions& options) {
                         csv_number(s.volume_ml[1]) + "," + csv_number(s.volume_ml[2]) + "," +
                         csv_number(s.params.uterus.version_deg) + "," + csv_number(s.params.uterus.flexion_deg) + "," +
                         (s.params.uterus.fibroid ? "1" : "0") + "," + csv_number(s.params.rectum.length_mm) + "\n";
+      if (subjects) (*subjects)[index] = s;
       if (options.progress) {
         std::lock_guard<std::mutex> lock(progress_mutex);
         options.progress(++done, n);
@@ -222,12 +232,12 @@ Json write_cohort(const std::string& dir, const CohortOptions& options) {
   Json list = Json::array();
   for (auto& c : cases) list.push_back(std::move(c));
   manifest["cases"] = list;
-  write_file_atomic((root / "cohort.json").string(), manifest.dump(2) + "\n", options.overwrite);
+  outputs.write((root / "cohort.json").string(), manifest.dump(2) + "\n");
   std::string csv =
       "id,split,labels,bladder_stl,uterus_stl,rectum_stl,bladder_ml,uterus_ml,rectum_ml,uterus_version_deg,"
       "uterus_flexion_deg,fibroid,rectum_length_mm\n";
   for (const auto& row : csv_rows) csv += row;
-  write_file_atomic((root / "cohort.csv").string(), csv, options.overwrite);
+  outputs.write((root / "cohort.csv").string(), csv);
   return manifest;
 }
 

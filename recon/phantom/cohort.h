@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "common/file_io.h"
+#include "common/output_set.h"
 #include "common/json.h"
 #include "recon/phantom/phantom.h"
 
@@ -45,9 +46,16 @@ struct CohortOptions {
   std::function<void(int, int)> progress;
 };
 
-// Writes the cohort and returns the manifest (the content of cohort.json).
-// Throws InputError on subjects < 1, FileError on existing outputs or unwritable paths.
+// Writes the cohort and returns the manifest (the content of cohort.json): all of it or, when
+// anything fails, none of it (common/output_set.h). Throws InputError on subjects < 1, FileError
+// on existing outputs (before any work) or unwritable paths.
 Json write_cohort(const std::string& dir, const CohortOptions& options);
+
+// The same staged in `outputs` (which decides about existing files; options.overwrite is not
+// used), for a caller that commits it together with outputs of its own. With `subjects`, also
+// the subjects generated (what the files hold), by index.
+Json write_cohort(OutputSet& outputs, const std::string& dir, const CohortOptions& options,
+                  std::vector<Subject>* subjects = nullptr);
 
 const char* noise_name(NoiseLevel level);
 

@@ -45,7 +45,8 @@ TEST_CASE("fit --help states the default objective, as the defaults are") {
                    number_text(w.normal) + " normal") != std::string::npos);
   const auto at = h.out.find("--laplacian-weight W");
   REQUIRE(at != std::string::npos);
-  CHECK(h.out.find("(default: " + number_text(w.laplacian) + ")", at) < h.out.find("--", at + 3));
+  // "(default: 2; >= 0)": the default, then the range the option accepts.
+  CHECK(h.out.find("(default: " + number_text(w.laplacian) + "; >= 0)", at) < h.out.find("--", at + 3));
 }
 
 TEST_CASE("every subcommand takes --threads N and writes its summary with --json FILE (tetra: --quality FILE)") {

@@ -111,10 +111,12 @@ TEST_CASE("surface writes an FE-ready mesh; bad input exits 1 with one line and 
   CHECK(corrupt.exit_code == 1);
   CHECK(lines(corrupt.err) == 1);
   CHECK_FALSE(fs::exists(dir / "q.stl"));
-  // An output may never replace an input, even with --force.
+  // An output may never replace an input, even with --force: the mask is not even a surface
+  // format, so the output's extension refuses it first (the matrix of test_cli_bad_input.cpp has
+  // an output equal to an input of its own format).
   auto self = run_cli("surface " + mask + " --label 2 -o " + mask + " --force");
-  CHECK(self.exit_code == 1);
-  CHECK(self.err.find("is also an input") != std::string::npos);
+  CHECK(self.exit_code == 2);
+  CHECK(self.err.find("-o: " + mask + ": expected a .stl") != std::string::npos);
 }
 
 TEST_CASE("fit: usage errors, and a short run whose JSON summary and convergence log agree") {

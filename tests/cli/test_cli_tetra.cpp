@@ -81,7 +81,7 @@ TEST_CASE("pelvimesh tetra: two organs to .msh/.vtk/.inp with a quality JSON; re
   CHECK(run_cli("tetra " + a).exit_code == 2);
   CHECK(run_cli("tetra " + a + " --passes -1 -o " + (dir / "x.msh").string()).exit_code == 2);
   CHECK(run_cli("tetra " + a + " --optimize-threshold 0.5 --passes 2 -o " + (dir / "y.msh").string()).exit_code == 0);
-  CHECK(run_cli("tetra " + a + " -o " + (dir / "x.txt").string()).exit_code == 1);
+  CHECK(run_cli("tetra " + a + " -o " + (dir / "x.txt").string()).exit_code == 2);  // not a model format
   fs::remove_all(dir);
 }
 
