@@ -16,7 +16,7 @@ std::map<std::string, std::string> snapshot(const std::string& dir) {
        it.increment(ec)) {
     const std::string rel = fs::relative(it->path(), dir).string();
     if (it->is_directory()) {
-      out[rel + "/"] = "0";
+      out.emplace(rel + '/', std::string(1, '0'));
     } else {
       const Bytes data = read_file(it->path().string());
       out[rel] = std::to_string(data.size()) + ":" + std::to_string(crc32(data.data(), data.size()));
