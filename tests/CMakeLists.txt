@@ -23,8 +23,9 @@ target_compile_definitions(pelvimesh_test_support PUBLIC
 # One test binary per library folder (mirrored paths), one ctest entry each. A binary with cases
 # that need the shared data (the doctest suite "shared_data") gets a second entry,
 # <folder>_shared_data, that runs only those: ctest reports it as skipped when the data is absent.
-foreach(folder common autodiff geometry nn optim recon cli)
+foreach(folder common autodiff geometry nn optim recon cli fuzz)
   file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
+  list(FILTER srcs EXCLUDE REGEX ".*/fuzz/main/.*")  # the libFuzzer entries: fuzz/CMakeLists.txt
   if(srcs)
     add_executable(test_${folder} ${srcs})
     list(APPEND PELVIMESH_TEST_TARGETS test_${folder})
