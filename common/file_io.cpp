@@ -69,6 +69,7 @@ public:
   std::size_t read(std::uint8_t* out, std::size_t n) {
     if (!file_) {
       const std::size_t got = std::min<std::size_t>(n, left_);
+      if (got == 0) return 0;  // (data_ is null for empty input: no memcpy from it)
       std::memcpy(out, data_, got);
       data_ += got, left_ -= got;
       return got;

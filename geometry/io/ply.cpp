@@ -60,8 +60,10 @@ double read_value(ByteCursor& in, Type type, Encoding encoding) {
 
 long long read_integer(ByteCursor& in, Type type, Encoding encoding) {
   const double x = read_value(in, type, encoding);
+  // Range first: converting a double beyond long long is undefined.
+  if (!(x >= -2147483648.0 && x <= 4294967295.0)) in.fail("bad integer in list");
   const long long i = static_cast<long long>(x);
-  if (!(x >= -2147483648.0 && x <= 4294967295.0) || static_cast<double>(i) != x) in.fail("bad integer in list");
+  if (static_cast<double>(i) != x) in.fail("bad integer in list");
   return i;
 }
 
