@@ -71,6 +71,9 @@ struct FitOptions {
   // of self-intersections (measured in docs/fit.md).
   int polish_iterations = 100;
   double polish_lr_scale = 0.1;
+  // The other organs of the same patient to stay out of (optim/losses/exclusion_loss.h; null:
+  // none); make_fit_target puts them in the target.
+  std::shared_ptr<const optim::ExclusionFields> exclusion;
 };
 
 struct FitLogRow {

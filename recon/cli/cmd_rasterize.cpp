@@ -49,7 +49,7 @@ int run_rasterize(int argc, char** argv) {
     std::string like, out, labels_text, json_path;
     bool sagittal = false, force = false, allow_open = false;
     Limits limits;
-    double obliquity = mri_defaults.max_obliquity_deg;
+    double obliquity = mri_defaults.max_obliquity_deg, slice_phase = 0.0;
     int supersample = phantom::RasterizeOptions{}.supersample, threads = 0;
     std::uint64_t seed = 0;
     args.positional("MESH", "closed triangle meshes (.stl .obj .ply .off .vtk)", &meshes, 1, -1);
@@ -59,6 +59,7 @@ int run_rasterize(int argc, char** argv) {
     args.option("supersample", 0, "S", "partial-volume samples per voxel axis", &supersample, Range::between(1, 16));
     args.option("obliquity", 0, "DEG", "with --sagittal-mri: largest random tilt of the grid", &obliquity,
                 Range::between(0, 15));
+    args.option("slice-phase", 0, "F", "with --sagittal-mri: shift of the slices, in [0, 1) slice spacings", &slice_phase);
     args.option("seed", 0, "S", "random seed of the tilt", &seed);
     args.option("threads", 0, "N", "worker threads (0: all cores)", &threads, Range::at_least(0));
     args.flag("allow-open", "rasterise open or self-intersecting meshes too (with a warning; the volume is then ill-defined)",
@@ -71,6 +72,8 @@ int run_rasterize(int argc, char** argv) {
     if (out.empty()) throw UsageError("missing -o MASK (see pelvimesh rasterize --help)");
     if (sagittal == !like.empty()) throw UsageError("give exactly one of --like REF and --sagittal-mri");
     if (!sagittal && obliquity > 0.0) throw UsageError("--obliquity needs --sagittal-mri");
+    if (!(slice_phase >= 0.0 && slice_phase < 1.0)) throw UsageError("--slice-phase: must be in [0, 1)");
+    if (!sagittal && slice_phase > 0.0) throw UsageError("--slice-phase needs --sagittal-mri");
     const std::vector<int> labels = parse_labels(labels_text, meshes.size());
     std::vector<std::string> inputs = meshes;
     if (!like.empty()) inputs.push_back(like);
@@ -104,6 +107,7 @@ int run_rasterize(int argc, char** argv) {
       phantom::SagittalMriOptions mri;
       mri.max_obliquity_deg = obliquity;
       mri.max_voxels = limits.voxels;
+      mri.slice_phase = slice_phase;
       Rng rng(seed);
       std::string names;
       for (const auto& m : meshes) names += (names.empty() ? "" : ", ") + m;
