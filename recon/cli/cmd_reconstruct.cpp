@@ -59,22 +59,19 @@ int run_reconstruct(int argc, char** argv) {
     args.option("out-dir", 0, "DIR", "where the surfaces go (created if needed)", &out_dir);
     args.option("model", 0, "FILE", "trained model (default: the bundled one)", &model_path);
     args.option("iterations", 0, "N", "refinement steps from the hot start (0: the network's output alone)",
-                &options.refine.iterations);
+                &options.refine.iterations, Range::at_least(0));
     args.option("format", 0, "EXT", "surface format: stl, obj, ply or vtk", &format);
     args.option("tetra", 0, "MODEL", "also one tetrahedral model, one named volume per organ (.msh, .vtk, .inp)", &tetra_path);
     args.option("json", 0, "FILE", "JSON summary: per organ volume, area, native DSC, times; contacts; model", &json_path);
     args.option("log", 0, "FILE", "convergence log of the refinement as CSV (as pelvimesh fit writes it)", &log_path);
-    args.option("log-every", 0, "K", "iterations between log rows", &log_every);
+    args.option("log-every", 0, "K", "iterations between log rows", &log_every, Range::at_least(1));
     args.option("seed", 0, "S", "seed of the input points and the refinement's samples", &options.seed);
-    args.option("threads", 0, "N", "worker threads (0: all cores)", &threads);
+    args.option("threads", 0, "N", "worker threads (0: all cores)", &threads, Range::at_least(0));
     args.flag("no-separate", "do not keep the organs apart (no exclusion term, no contact repair)", &no_separate);
     args.flag("force", "replace existing output files", &force);
     if (!args.parse(argc, argv, 2)) return 0;
     if (labels.empty()) throw UsageError("--labels NAME=N,... is required");
     if (out_dir.empty()) throw UsageError("--out-dir DIR is required");
-    if (options.refine.iterations < 0) throw UsageError("--iterations must be >= 0");
-    if (log_every < 1) throw UsageError("--log-every must be >= 1");
-    if (threads < 0) throw UsageError("--threads must be >= 0");
     if (format != "stl" && format != "obj" && format != "ply" && format != "vtk")
       throw UsageError("--format: expected stl, obj, ply or vtk, got '" + format + "'");
     std::vector<recon::OrganRequest> organs;

@@ -112,26 +112,30 @@ int run_train(int argc, char** argv) {
       return " (default " + std::to_string(normal) + "; --quick " + std::to_string(tiny) + ")";
     };
     args.option("epochs-stage1", 0, "N", "epochs of stage 1" + both(defaults.epochs_stage1, quick_recipe.epochs_stage1),
-                &epochs1);
+                &epochs1, Range::at_least(0));
     args.option("epochs-stage2", 0, "N", "epochs of stage 2" + both(defaults.epochs_stage2, quick_recipe.epochs_stage2),
-                &epochs2);
+                &epochs2, Range::at_least(0));
     args.option("supervision", 0, "MODE", "full (stage 1), semi (stage 2), two-stage (default), or truth (stage 1 on the true surfaces: an ablation)", &supervision);
     args.option("conv", 0, "KIND", "geoconv (default) or 1dconv (the paper's Table 2 ablation)", &conv);
     args.option("base", 0, "SHAPE", "what the displacement is relative to: ellipsoid (default) or sphere (the paper)",
                 &base);
     args.option("augment", 0, "N", "augmented re-rasterisations per training organ, 0: off" +
                                              both(defaults.samples.augment.variants, quick_recipe.samples.augment.variants),
-                &augment);
-    args.option("batch", 0, "B", "samples per step (default " + std::to_string(defaults.batch) + ")", &batch);
-    args.option("lr-stage1", 0, "RATE", "Adam learning rate of stage 1 (default " + number_text(defaults.lr_stage1) + ")", &lr1);
-    args.option("lr-stage2", 0, "RATE", "Adam learning rate of stage 2 (default " + number_text(defaults.lr_stage2) + ")", &lr2);
+                &augment, Range::at_least(0));
+    args.option("batch", 0, "B", "samples per step (default " + std::to_string(defaults.batch) + ")", &batch,
+                Range::at_least(1));
+    args.option("lr-stage1", 0, "RATE", "Adam learning rate of stage 1 (default " + number_text(defaults.lr_stage1) + ")", &lr1,
+                Range::positive());
+    args.option("lr-stage2", 0, "RATE", "Adam learning rate of stage 2 (default " + number_text(defaults.lr_stage2) + ")", &lr2,
+                Range::positive());
     args.option("cache", 0, "DIR", "pseudo-label cache (default: pseudo_labels/ beside the input)", &cache);
     args.option("checkpoint", 0, "FILE", "checkpoint written after every epoch (default MODEL.ckpt)", &checkpoint);
     args.option("resume", 0, "CHECKPOINT", "continue an interrupted run of the same command", &resume);
     args.flag("quick", "a tiny recipe that runs in seconds (tests)", &quick);
     args.flag("pseudo-labels-only", "make (or reuse) the pseudo-labels and stop", &pseudo_only);
     args.option("seed", 0, "S", "seed of the initialisation, the epochs and the augmentation", &seed);
-    args.option("threads", 0, "N", "worker threads (0: all cores); the model does not depend on it", &threads);
+    args.option("threads", 0, "N", "worker threads (0: all cores); the model does not depend on it", &threads,
+                Range::at_least(0));
     args.option("log", 0, "FILE", "per-epoch log as CSV", &log_path);
     args.option("json", 0, "FILE", "JSON summary", &json_path);
     args.flag("force", "replace existing outputs", &force);
@@ -142,10 +146,7 @@ int run_train(int argc, char** argv) {
     if (epochs1 >= 0) options.epochs_stage1 = epochs1;
     if (epochs2 >= 0) options.epochs_stage2 = epochs2;
     if (augment >= 0) options.samples.augment.variants = augment;
-    if (batch != -1) {
-      if (batch < 1) throw UsageError("--batch must be >= 1");
-      options.batch = batch;
-    }
+    if (batch != -1) options.batch = batch;
     if (lr1 != -1) options.lr_stage1 = lr1;
     if (lr2 != -1) options.lr_stage2 = lr2;
     if (!(options.lr_stage1 > 0) || !(options.lr_stage2 > 0)) throw UsageError("learning rates must be > 0");

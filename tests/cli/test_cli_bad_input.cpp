@@ -190,6 +190,21 @@ const Case cases[] = {
     {"demo --out-dir shown --input empty.nii.gz", 1, "empty.nii.gz: no labels"},
     {"demo --out-dir shown --threads -3", 2, "--threads: must be >= 0"},
     {"demo --out-dir shown --input mask.nii.gz --labels a=0", 2, "--labels: label 0 is the background"},
+    {"fit thin.nii.gz --label 1 -o out.stl --iterations 5", 1, "thin.nii.gz: the slice interpolation"},
+    // reconstruct
+    {"reconstruct mask.nii.gz --labels bladder=1 --out-dir rec --iterations -1", 2, "--iterations: must be >= 0"},
+    {"reconstruct mask.nii.gz --labels bladder=1 --out-dir rec --log-every 0", 2, "--log-every: must be >= 1"},
+    {"reconstruct mask.nii.gz --labels bladder=1 --out-dir rec --tetra rec.stl", 2, "--tetra: rec.stl: expected a .msh"},
+    {"reconstruct mask.nii.gz --labels bladder=0 --out-dir rec", 2, "--labels: label 0 is the background"},
+    {"reconstruct mask.nii.gz --labels bladder=1 --out-dir a_file", 1, "a_file: exists and is not a directory"},
+    {"reconstruct mask.nii.gz --labels bladder=1 --out-dir rec --model inputs.json", 1, "inputs.json: not a pelvimesh"},
+    {"reconstruct empty.nii.gz --labels bladder=1 --out-dir rec", 1, "empty.nii.gz"},
+    // train
+    {"train cohort -o m.pmw --quick --batch 0", 2, "--batch: must be >= 1"},
+    {"train cohort -o m.pmw --quick --lr-stage1 nan", 2, "--lr-stage1: expected a finite number"},
+    {"train cohort -o m.pmw --quick --epochs-stage1 -5", 2, "--epochs-stage1: must be >= 0"},
+    {"train cohort -o m.pmw --quick", 1, "cohort: cannot open"},
+    {"train inputs.json -o m.pmw --quick", 1, "inputs.json"},
 };
 
 int lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
@@ -266,3 +281,24 @@ TEST_CASE("info on a gzip bomb reads the declared image only: peak memory stays 
   MESSAGE("peak RSS of info: plain " << plain << " KiB, bomb " << bombed << " KiB");
   CHECK(bombed < plain + 16 * 1024);
 }
+
+// Out of memory names the input and the allocation: a 1024 x 1024 x 512 uint8 image (512 MiB,
+// within the 1 GiB cap) read as an int32 label map (2 GiB) under a 1.9 GiB address-space limit.
+// Not under AddressSanitizer, which reserves far more address space than that.
+#if !defined(__SANITIZE_ADDRESS__)
+TEST_CASE("out of memory: one line naming the file and the allocation, nothing written") {
+  Workdir w;
+  Bytes file = pm::gzip(nifti_header({1024, 1024, 512}, 2, 0));
+  const Bytes zeros = pm::gzip(Bytes(std::size_t{1} << 24, 0), 9);  // 16 MiB of voxels per member
+  for (int m = 0; m < 32; ++m) file.insert(file.end(), zeros.begin(), zeros.end());
+  pm::write_file_atomic(w / "large.nii.gz", file);
+  const auto before = pm::test::snapshot(w.path.string());
+  const auto r = run_command("cd " + w.path.string() + " && ulimit -v 2000000 && " + PELVIMESH_CLI +
+                             " surface large.nii.gz --label 1 -o out.stl");
+  CAPTURE(r.err);
+  CHECK(r.exit_code == 1);
+  CHECK(lines(r.err) == 1);
+  CHECK(r.err.find("large.nii.gz: out of memory allocating the label map") != std::string::npos);
+  CHECK(pm::test::snapshot_diff(before, pm::test::snapshot(w.path.string())) == "");
+}
+#endif
