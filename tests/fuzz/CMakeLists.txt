@@ -2,9 +2,11 @@
 # clang, which the top-level CMakeLists.txt then builds with coverage + ASan + UBSan.
 # fuzz_<target>: one executable per target of fuzz_target.h; pelvimesh_fuzz_seeds writes the
 # seed corpus; fuzz_all builds them all.
-set(fuzz_targets gzip nifti stl obj ply off vtk param_file model_config)
+set(fuzz_targets gzip nifti stl obj ply off vtk param_file model_config json training_set)
 
-add_library(pelvimesh_fuzz_targets OBJECT fuzz_target.cpp targets_io.cpp targets_model.cpp)
+# The training set reader is compiled in alone (it needs only common/), not the training library.
+add_library(pelvimesh_fuzz_targets OBJECT fuzz_target.cpp targets_io.cpp targets_model.cpp targets_train.cpp
+            ${CMAKE_SOURCE_DIR}/recon/train/training_set.cpp)
 target_include_directories(pelvimesh_fuzz_targets PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(pelvimesh_fuzz_targets PUBLIC pelvimesh_geometry pelvimesh_nn)
 

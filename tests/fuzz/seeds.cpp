@@ -153,6 +153,19 @@ int write_seeds(const std::string& dir) {
     ad::save_parameters<float>(path, {&w}, config);
   });
   seeds.add("model_config", text(config));
+
+  // JSON as the project writes it (a cohort manifest) and by hand (every kind of value).
+  const std::string cohort =
+      "{\n  \"labels\": {\"bladder\": 1, \"uterus\": 2},\n  \"cases\": [\n    {\"id\": \"P000\", \"split\": \"train\", "
+      "\"files\": {\"labels\": \"labels.nii.gz\", \"bladder\": \"truth.stl\"}},\n    {\"id\": \"P001\", \"split\": "
+      "\"val\", \"files\": {\"labels\": \"labels.nii.gz\"}}\n  ]\n}\n";
+  seeds.add("json", text(cohort));
+  seeds.add("json", text("[null, true, false, -0.5, 1e-300, 12345678901234, \"a\\u00e9\\n\", {\"k\": []}]"));
+  // The training set: a manifest CSV and a cohort.json naming the harness's placeholder files.
+  seeds.add("training_set", text("mask,label,organ,truth_surface,split\nlabels.nii.gz,1,bladder,truth.stl,train\n\n"
+                                 "labels.nii.gz,2,Uterus,,val\nlabels.nii.gz,3,rectum,,test\n"));
+  seeds.add("training_set", text("organ,label,mask\nbladder,1,labels.nii.gz\n"));
+  seeds.add("training_set", text(cohort));
   return seeds.total();
 }
 
