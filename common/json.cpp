@@ -126,6 +126,8 @@ void Json::dump_to(std::string& out, int indent, int depth) const {
   } else if (const double* d = std::get_if<double>(&value_)) {
     if (!std::isfinite(*d)) {
       out += "null";
+    } else if (*d == 0.0 && std::signbit(*d)) {
+      out += "-0.0";  // "-0" would read back as the integer 0 (found by fuzzing)
     } else {
       char buffer[64];
       auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, *d);

@@ -53,3 +53,11 @@ TEST_CASE("json reading: a document read back in member order, typed accessors, 
                        pm::FileError);
   CHECK_THROWS_AS(Json::read("/nonexistent/cohort.json"), pm::FileError);
 }
+
+TEST_CASE("json: -0.0 is written so that it reads back as itself (not as the integer 0)") {
+  CHECK(Json(-0.0).dump() == "-0.0");
+  const Json back = Json::parse(Json(-0.0).dump(), "t");
+  CHECK(std::signbit(back.as_number()));
+  CHECK(back.dump() == "-0.0");
+  CHECK(Json(0.0).dump() == "0");
+}
