@@ -69,7 +69,7 @@ int run_demo(int argc, char** argv) {
     args.option("model", 0, "FILE", "trained model (default: the bundled one)", &model_path);
     args.option("seed", 0, "S", "seed of the phantom subject and of the point sampling", &seed);
     args.option("json", 0, "FILE", "JSON summary (default: DIR/demo.json)", &json_path);
-    args.option("threads", 0, "N", "worker threads (0: all cores)", &threads);
+    args.option("threads", 0, "N", "worker threads (0: all cores)", &threads, Range::at_least(0));
     args.flag("force", "replace outputs of an earlier run", &force);
     if (!args.parse(argc, argv, 2)) return 0;
     if (input.empty() && !labels_text.empty()) throw UsageError("--labels needs --input MASK");
@@ -115,7 +115,7 @@ int run_demo(int argc, char** argv) {
     }
     if (organs.empty())
       for (const auto& s : geo::label_stats(labels)) organs.push_back({"label" + std::to_string(s.label), s.label});
-    if (organs.empty()) throw FileError(input, "the label map has no labels");
+    if (organs.empty()) throw FileError(input, "no labels: the label map is empty");
     auto output_of = [&](const std::string& organ, recon::DemoMethod m) {
       return (fs::path(out_dir) / (m == recon::DemoMethod::hybrid ? organ + ".stl"
                                                                    : organ + "_" + recon::demo_method_name(m) + ".stl"))
