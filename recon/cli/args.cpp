@@ -181,8 +181,13 @@ std::string ArgParser::usage() const {
     out << "--" << o.name;
     if (!o.metavar.empty()) out << ' ' << o.metavar;
     out << "\n      " << o.help;
-    if (!o.metavar.empty() && !o.default_text.empty())
+    // A help text that states its own default (one that depends on another option, e.g. --quick)
+    // gets only the range: the variable's initial value is then a "not given" marker.
+    if (o.help.find("(default ") != std::string::npos) {
+      if (!o.range_text.empty()) out << " (" << o.range_text << ")";
+    } else if (!o.metavar.empty() && !o.default_text.empty()) {
       out << " (default: " << o.default_text << (o.range_text.empty() ? "" : "; " + o.range_text) << ")";
+    }
     out << "\n";
   }
   return out.str();

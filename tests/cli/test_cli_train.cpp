@@ -67,5 +67,9 @@ TEST_CASE("pelvimesh train: bad input and usage errors") {
   CHECK(missing.exit_code == 1);
   CHECK(missing.err.find("no such checkpoint") != std::string::npos);
   CHECK_FALSE(fs::exists(out));
-  CHECK(test::run_cli("train --help").exit_code == 0);
+  const test::RunResult help = test::run_cli("train --help");
+  CHECK(help.exit_code == 0);
+  // Defaults that depend on --quick are stated by the help text, not by the "not given" marker.
+  CHECK(help.out.find("default: -1") == std::string::npos);
+  CHECK(help.out.find("epochs of stage 1 (default 60; --quick 2) (>= 0)") != std::string::npos);
 }
