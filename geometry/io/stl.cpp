@@ -70,6 +70,7 @@ Mesh read_ascii(const Bytes& data, const std::string& path) {
     if (t == "facet") {
       if (corners_in_facet != -1) in.fail("'facet' inside a facet");
       corners_in_facet = 0;
+      closed = false;  // a facet after an 'endsolid' needs its own
       in.line();  // "normal nx ny nz"
     } else if (t == "vertex") {
       if (corners_in_facet < 0 || corners_in_facet >= 3) in.fail("vertex outside a facet or more than 3 in a facet");
@@ -94,7 +95,7 @@ Mesh read_ascii(const Bytes& data, const std::string& path) {
       in.fail("unexpected token '" + std::string(t.substr(0, 40)) + "'");
     }
   }
-  if (!closed) in.fail("truncated file (no 'endsolid')");
+  if (!closed || corners_in_facet != -1) in.fail("truncated file (no 'endsolid' after the last facet)");
   return weld(corners);
 }
 

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <sstream>
 
 #include "common/error.h"
@@ -82,11 +84,13 @@ TrainingSet read_cohort(const std::string& dir) {
   TrainingSet set;
   set.source = dir;
   try {
-    std::vector<std::string> organs;
+    std::vector<std::pair<std::string, int>> organs;
     for (const auto& [organ, label] : j.at("labels").items()) {
-      (void)label.as_int();
+      const std::int64_t value = label.as_int();
+      if (value < 1 || value > std::numeric_limits<int>::max())
+        throw InputError("label " + std::to_string(value) + " of organ '" + organ + "' is not a positive 32-bit integer");
       check_organ_name(organ);
-      organs.push_back(organ);
+      organs.emplace_back(organ, static_cast<int>(value));
       add_organ(set, organ);
     }
     for (const Json& c : j.at("cases").elements()) {
@@ -94,12 +98,12 @@ TrainingSet read_cohort(const std::string& dir) {
       const Split split = parse_split(c.at("split").as_string());
       const Json& files = c.at("files");
       const std::string labels = joined(dir, files.at("labels").as_string());
-      for (const auto& organ : organs) {
+      for (const auto& [organ, label] : organs) {
         TrainingCase t;
         t.id = id + "/" + organ;
         t.organ = organ;
         t.mask = labels;
-        t.label = static_cast<int>(j.at("labels").at(organ).as_int());
+        t.label = label;
         if (const Json* truth = files.find(organ)) t.truth = joined(dir, truth->as_string());
         t.split = split;
         set.cases.push_back(std::move(t));
