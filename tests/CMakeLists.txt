@@ -18,6 +18,9 @@ target_compile_definitions(pelvimesh_test_support PUBLIC
   PELVIMESH_SHARED_DATA_DIR="${PELVIMESH_SHARED_DATA_DIR}"
   PELVIMESH_CLI="$<TARGET_FILE:pelvimesh>"
   PELVIMESH_EXAMPLE_MLP="$<TARGET_FILE:example_mlp_regression>")
+if(PELVIMESH_SANITIZE)
+  target_compile_definitions(pelvimesh_test_support PUBLIC PELVIMESH_SANITIZED)  # tests/support/sanitizers.h
+endif()
 
 # One test binary per library folder (mirrored paths), one ctest entry each. A binary with cases
 # that need the shared data (the doctest suite "shared_data") gets a second entry,
@@ -49,6 +52,15 @@ foreach(folder common autodiff geometry nn optim recon cli fuzz)
     set_tests_properties(${folder} PROPERTIES TIMEOUT 900)
   endif()
 endforeach()
+# ctest -j starts the entries of highest COST first. A fresh build has no timings yet, so without
+# these the two longest entries (cli, recon) start last and run one after the other.
+set(pelvimesh_test_cost cli 3 recon 2 recon_shared_data 1)
+while(pelvimesh_test_cost)
+  list(POP_FRONT pelvimesh_test_cost entry cost)
+  if(TEST ${entry})
+    set_tests_properties(${entry} PROPERTIES COST ${cost})
+  endif()
+endwhile()
 # Tests run the example programs and the CLI as a user would.
 foreach(t ${PELVIMESH_TEST_TARGETS})
   add_dependencies(${t} example_mlp_regression pelvimesh)

@@ -10,11 +10,13 @@
 #include "common/file_io.h"
 #include "common/json.h"
 #include "tests/support/run.h"
+#include "tests/support/sanitizers.h"
 
 namespace fs = std::filesystem;
 using pm::test::run_cli;
 
-TEST_CASE("pelvimesh demo: a phantom subject, every organ by every method, FE-ready, the hybrid closer to the truth") {
+TEST_CASE("pelvimesh demo: a phantom subject, every organ by every method, FE-ready, the hybrid closer to the truth" *
+          pm::test::not_under_sanitizers()) {
   const fs::path dir = fs::temp_directory_path() / ("pelvimesh_test_cli_demo_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   const auto r = run_cli("demo --out-dir " + dir.string());

@@ -11,6 +11,7 @@
 #include "nn/model/model.h"
 #include "recon/hot_start.h"
 #include "tests/support/run.h"
+#include "tests/support/sanitizers.h"
 #include "tests/support/xml.h"
 
 namespace fs = std::filesystem;
@@ -45,7 +46,7 @@ void write_tiny_model(const std::string& path) {
 
 }  // namespace
 
-TEST_CASE("pelvimesh evaluate --quick: every table and figure, resumable, bad input refused") {
+TEST_CASE("pelvimesh evaluate --quick: every table and figure, resumable, bad input refused" * pm::test::not_under_sanitizers()) {
   const fs::path root = fs::temp_directory_path() / ("pelvimesh_test_cli_evaluate_" + std::to_string(::getpid()));
   fs::remove_all(root);
   fs::create_directories(root);

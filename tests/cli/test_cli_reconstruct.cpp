@@ -13,6 +13,7 @@
 #include "nn/model/template_hierarchy.h"
 #include "recon/hot_start.h"
 #include "tests/support/run.h"
+#include "tests/support/sanitizers.h"
 #include "tests/support/snapshot.h"
 
 namespace fs = std::filesystem;
@@ -48,7 +49,7 @@ int lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), 
 
 }  // namespace
 
-TEST_CASE("reconstruct: a patient's organs, surfaces + tets + JSON, reproducible, exit codes") {
+TEST_CASE("reconstruct: a patient's organs, surfaces + tets + JSON, reproducible, exit codes" * pm::test::not_under_sanitizers()) {
   Folder f;
   const std::string common = " --labels bladder=1,uterus=2,rectum=3 --model " + f.model_path();
   const auto r = run_cli("reconstruct " + f.labels() + common + " --out-dir " + (f / "out") + " --json " + (f / "s.json") +

@@ -19,6 +19,7 @@
 #include "recon/tetra/tet_mesh.h"
 #include "recon/tetra/tet_quality.h"
 #include "tests/support/sagittal.h"
+#include "tests/support/sanitizers.h"
 #include "tests/support/shared_data.h"
 
 using namespace pm;
@@ -213,7 +214,8 @@ TEST_CASE("tetrahedralize: both stages raise the real bladder's worst elements; 
 }
 
 
-TEST_CASE("issue #6 acceptance on the cold-start fit of the real HRA rectum (stretched triangles)" * pm::test::needs_shared_data()) {
+TEST_CASE("issue #6 acceptance on the cold-start fit of the real HRA rectum (stretched triangles)" * pm::test::needs_shared_data() *
+          pm::test::not_under_sanitizers()) {
   // The atlas rectum as a sagittal MRI mask, fitted from the sphere with the default options (as
   // `pelvimesh fit`), then `pelvimesh tetra`'s defaults.
   const geo::Mesh truth = geo::read_mesh(pm::test::shared_data("real/meshes/hra_male_rectum.stl"));

@@ -32,7 +32,7 @@ std::string shared_data(const std::string& relative) { return shared_data_dir() 
 
 void NeedsSharedData::fill(doctest::detail::TestCase& test_case) const {
   test_case.m_test_suite = "shared_data";
-  test_case.m_skip = !have_shared_data();
+  test_case.m_skip = test_case.m_skip || !have_shared_data();
 }
 
 NeedsSharedData needs_shared_data() {

@@ -7,10 +7,12 @@
 #include "recon/evaluate/measure.h"
 #include "recon/evaluate/methods.h"
 #include "recon/phantom/phantom.h"
+#include "tests/support/sanitizers.h"
 
 using namespace pm;
 
-TEST_CASE("tet measures: the surface on which Gmsh's Delaunay never finished now finishes (the cap)") {
+TEST_CASE("tet measures: the surface on which Gmsh's Delaunay never finished now finishes (the cap)" *
+          pm::test::not_under_sanitizers()) {
   // Subject 2 of the seed-1 phantom cohort, bladder: its Laplacian-smoothed marching-cubes
   // surface kept Gmsh 4.8.4 refining for over 495 000 iterations (killed after 50 minutes) with
   // the paper's Table 3 settings and no cap; with tetra_options' cap it took 19.5 s.
