@@ -2,12 +2,15 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <memory>
 #include <set>
 
 #include "common/error.h"
 #include "common/parallel.h"
+#include "geometry/icosphere.h"
 #include "geometry/mesh_measures.h"
+#include "geometry/metrics.h"
 #include "geometry/morphology.h"
 #include "geometry/slice_interpolation.h"
 #include "geometry/surface_contacts.h"
@@ -56,6 +59,29 @@ void validate(const std::vector<OrganRequest>& organs, const ReconstructOptions&
   }
   if (options.refine.iterations < 0) throw InputError("reconstruct: iterations must be >= 0");
   if (!(options.contact_margin_mm >= 0)) throw InputError("reconstruct: the contact margin must be >= 0");
+  if (!(options.far_start_voxels >= 0)) throw InputError("reconstruct: far_start_voxels must be >= 0");
+  if (options.extended_iterations < 0) throw InputError("reconstruct: extended_iterations must be >= 0");
+}
+
+// How far the network's start is from the data: the mean symmetric distance (mm) between the
+// start surface and the initial surface, from area-uniform samples on both (seeded: the same
+// figure whatever the thread count).
+constexpr int start_distance_samples = 5000;
+double start_distance_mm(const OrganReconstruction& o, const geo::MatX3i& template_faces, std::uint64_t seed) {
+  const geo::Mesh start{o.input.frame.to_world(o.start), template_faces};
+  Rng rng(seed);
+  return geo::surface_distances(start, o.input.initial.mesh, start_distance_samples, rng).mean_symmetric;
+}
+
+// The refinement's budget for one organ: extended when the start is farther from the data than
+// far_start_voxels voxels (cbrt of the voxel volume; METHOD.md's masks are anisotropic, so one
+// length for the voxel), never for the network alone or when it would shorten the refinement.
+void choose_schedule(OrganReconstruction& o, const ReconstructOptions& options) {
+  o.far_start_mm = options.far_start_voxels * std::cbrt(o.input.initial.mask.voxel_volume());
+  const bool can_extend = options.far_start_voxels > 0 && options.refine.iterations > 0 &&
+                          options.extended_iterations > options.refine.iterations;
+  if (!can_extend) o.far_start_mm = 0;
+  o.schedule = can_extend && o.start_distance_mm > o.far_start_mm ? RefineSchedule::extended : RefineSchedule::hot;
 }
 
 }  // namespace
@@ -66,6 +92,10 @@ FitOptions hot_start_refinement(int iterations) {
   o.coarse_levels = 0;  // ignored with a start; said for the reader
   o.final_lr_factor = 0.1;  // docs/reconstruct.md: closer than a constant rate, measured
   return o;
+}
+
+const char* schedule_name(RefineSchedule schedule) {
+  return schedule == RefineSchedule::extended ? "extended" : "hot";
 }
 
 bool Reconstruction::fe_ready() const {
@@ -83,7 +113,9 @@ Reconstruction reconstruct(const geo::LabelMap& labels, const std::vector<OrganR
   Reconstruction out;
   out.organs.resize(static_cast<std::size_t>(n));
 
-  // 1. Inputs and the network's hot starts, organ by organ in parallel.
+  // 1. Inputs and the network's hot starts, organ by organ in parallel; how far each start is
+  //    from its data, and so its refinement's budget.
+  const geo::MatX3i template_faces = geo::icosphere(model.template_level).F;
   for_each_organ(n, [&](int i) {
     OrganReconstruction& o = out.organs[static_cast<std::size_t>(i)];
     o.name = organs[static_cast<std::size_t>(i)].name;
@@ -96,6 +128,10 @@ Reconstruction reconstruct(const geo::LabelMap& labels, const std::vector<OrganR
     o.known = o.slot != unknown_slot(model);
     o.start = predict_canonical(model, o.input, o.slot);
     o.seconds_network = seconds_since(t0);
+    t0 = Clock::now();
+    o.start_distance_mm = start_distance_mm(o, template_faces, options.seed);
+    choose_schedule(o, options);
+    o.seconds_checks += seconds_since(t0);
   });
 
   // 2. The fields that keep neighbours apart: each organ's shape-based interpolation of its mask
@@ -129,6 +165,7 @@ Reconstruction reconstruct(const geo::LabelMap& labels, const std::vector<OrganR
     OrganReconstruction& o = out.organs[static_cast<std::size_t>(i)];
     auto t0 = Clock::now();
     FitOptions fit = options.refine;
+    if (o.schedule == RefineSchedule::extended) fit.iterations = options.extended_iterations;
     fit.seed = options.seed;
     fit.template_level = model.template_level;
     fit.exclusion = exclusion[static_cast<std::size_t>(i)];
@@ -163,7 +200,7 @@ Reconstruction reconstruct(const geo::LabelMap& labels, const std::vector<OrganR
     OrganReconstruction& o = out.organs[static_cast<std::size_t>(i)];
     const auto t1 = Clock::now();
     o.report = geo::check_mesh(o.fit.mesh);
-    o.seconds_checks = seconds_since(t1);
+    o.seconds_checks += seconds_since(t1);
   });
   return out;
 }

@@ -12,10 +12,19 @@
 // Organs are independent given those fields, so they run in parallel (pm::parallel_for); the
 // result does not depend on the thread count.
 //
+// A start far from the data (the network outside its training domain: real organs start 2-5 mm
+// off where phantoms start under 1 mm) gets the cold fit's budget: after the prediction, the mean
+// symmetric distance between the start surface and the organ's initial surface (the fit's
+// target) is measured, and when it exceeds far_start_voxels x the mask's voxel size (the edge of
+// a cube of one voxel's volume) the refinement runs extended_iterations instead of
+// refine.iterations, with the same decay of the rate over them (docs/reconstruct.md).
+//
 // iterations = 0 returns the network's output as it is (no refinement, untangling or repair):
-// the "network alone" of the ablations; its checks are reported all the same.
+// the "network alone" of the ablations; its checks are reported all the same. It is never
+// extended.
 // Throws what make_organ_input throws (FileError naming `source`: a label absent, an empty mask)
-// and InputError for an empty organ list, a repeated name or label, or iterations < 0.
+// and InputError for an empty organ list, a repeated name or label, iterations < 0,
+// far_start_voxels < 0 or extended_iterations < 0.
 #pragma once
 
 #include <string>
@@ -38,12 +47,23 @@ struct OrganRequest {
 // iterations (final_lr_factor; measured in docs/reconstruct.md).
 FitOptions hot_start_refinement(int iterations = 100);
 
+// The refinement an organ got: `hot` the short one (refine.iterations), `extended` the cold fit's
+// budget because its start was far from the data.
+enum class RefineSchedule { hot, extended };
+const char* schedule_name(RefineSchedule schedule);  // "hot", "extended"
+
 struct ReconstructOptions {
   FitOptions refine = hot_start_refinement();  // refine.iterations = 0: the network alone
   std::uint64_t seed = 0;                      // input points and refinement samples
   bool separate_organs = true;                 // exclusion term + contact check and repair
   double contact_margin_mm = 0.2;              // half the gap asked for where organs touch
   double neighbour_distance_mm = 10.0;         // organs farther apart (mask boxes) are not neighbours
+  // A start whose mean distance to the initial surface exceeds far_start_voxels x the mask's
+  // voxel size (cbrt of its volume: 1.35 mm for 0.7 x 0.7 x 5 mm) is refined for
+  // extended_iterations (default: the cold fit's 1000). 0: never extended (refine.iterations
+  // exactly, e.g. when the user asked for a number of iterations).
+  double far_start_voxels = 1.0;
+  int extended_iterations = FitOptions{}.iterations;
 };
 
 struct OrganReconstruction {
@@ -53,9 +73,12 @@ struct OrganReconstruction {
   bool known = true;       // false: organ-agnostic ("unknown") slot
   OrganInput input;        // cleaned mask, initial surface, frame, input points
   geo::MatX3d start;       // the network's prediction, canonical (#V x 3, template order)
+  double start_distance_mm = 0;  // mean symmetric distance, start surface <-> initial surface
+  double far_start_mm = 0;       // the threshold it was compared with (0: extension disabled)
+  RefineSchedule schedule = RefineSchedule::hot;  // fit.iterations: the iterations it ran
   FitResult fit;           // fit.mesh: the result in world mm (outward); fit.canonical
   geo::MeshReport report;  // of fit.mesh, after any contact repair
-  double seconds_input = 0, seconds_network = 0, seconds_refine = 0, seconds_checks = 0;
+  double seconds_input = 0, seconds_network = 0, seconds_refine = 0, seconds_checks = 0;  // checks: + start distance
 };
 
 // One pair of organs that could touch, after the refinement (and after repair, when needed).

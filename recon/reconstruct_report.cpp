@@ -17,6 +17,9 @@ Json organ_json(const OrganReconstruction& o, const std::string& output) {
   j["output"] = output;
   j["surface"] = to_json(surface_facts(o.fit.mesh, o.input.initial.mask));
   j["iterations"] = o.fit.iterations;
+  j["schedule"] = schedule_name(o.schedule);
+  j["start_distance_mm"] = o.start_distance_mm;
+  j["far_start_mm"] = o.far_start_mm;
   j["final_loss"] = o.fit.final_terms.total;
   j["final_chamfer"] = o.fit.final_terms.chamfer;
   j["self_intersections_fitted"] = o.fit.self_intersections_fitted;

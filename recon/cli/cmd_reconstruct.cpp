@@ -31,8 +31,9 @@ void print_reconstruction(const recon::Reconstruction& r, const recon::TrainedMo
   for (std::size_t k = 0; k < r.organs.size(); ++k) {
     const recon::OrganReconstruction& o = r.organs[k];
     const recon::SurfaceFacts f = recon::surface_facts(o.fit.mesh, o.input.initial.mask);
-    std::printf("%-10s %5d vertices  %8.2f mL (mask %.2f)  native DSC %.4f  %d iterations  %.2f s  %s%s\n", o.name.c_str(),
-                f.vertices, f.volume_ml, f.mask_volume_ml, f.native_dsc, o.fit.iterations,
+    std::printf("%-10s %5d vertices  %8.2f mL (mask %.2f)  native DSC %.4f  start %.2f mm  %d iterations (%s)  %.2f s  %s%s\n",
+                o.name.c_str(), f.vertices, f.volume_ml, f.mask_volume_ml, f.native_dsc, o.start_distance_mm,
+                o.fit.iterations, recon::schedule_name(o.schedule),
                 o.seconds_input + o.seconds_network + o.seconds_refine + o.seconds_checks, outputs[k].c_str(),
                 o.report.fe_ready() ? "" : "  NOT FE-ready");
   }
@@ -45,7 +46,7 @@ int run_reconstruct(int argc, char** argv) {
     std::vector<std::string> inputs;
     std::string labels, out_dir, model_path, format = "stl", tetra_path, json_path, log_path;
     recon::ReconstructOptions options;
-    int threads = 0, log_every = 10;
+    int threads = 0, log_every = 10, iterations = -1;
     bool force = false, no_separate = false;
     ArgParser args("reconstruct",
                    "The main job (the paper's hybrid inference): for each organ of a label map, the trained network\n"
@@ -58,8 +59,15 @@ int run_reconstruct(int argc, char** argv) {
                 "uses its organ-agnostic mode)", &labels);
     args.option("out-dir", 0, "DIR", "where the surfaces go (created if needed)", &out_dir);
     args.option("model", 0, "FILE", "trained model (default: the bundled one)", &model_path);
-    args.option("iterations", 0, "N", "refinement steps from the hot start (0: the network's output alone)",
-                &options.refine.iterations, Range::at_least(0));
+    args.option("iterations", 0, "N",
+                "refinement steps from the hot start, exactly (0: the network's output alone) (default " +
+                    std::to_string(options.refine.iterations) + ", or " + std::to_string(options.extended_iterations) +
+                    " for an organ whose start is far from the data: see --far-start)",
+                &iterations, Range::at_least(0));
+    args.option("far-start", 0, "K",
+                "without --iterations: an organ whose start is farther than K voxels (mean distance to the mask's "
+                "surface; a voxel = cbrt of its volume) from the data gets the cold fit's iterations (0: never)",
+                &options.far_start_voxels, Range::at_least(0));
     args.option("format", 0, "EXT", "surface format: stl, obj, ply or vtk", &format);
     args.option("tetra", 0, "MODEL", "also one tetrahedral model, one named volume per organ (.msh, .vtk, .inp)", &tetra_path);
     args.option("json", 0, "FILE", "JSON summary: per organ volume, area, native DSC, times; contacts; model", &json_path);
@@ -78,6 +86,10 @@ int run_reconstruct(int argc, char** argv) {
     for (const Organ& o : parse_organs("", labels)) {
       if (o.labels.size() != 1) throw UsageError("--labels: give one label per organ ('" + o.name + "')");
       organs.push_back({o.name, o.labels[0]});
+    }
+    if (iterations >= 0) {  // asked for: exactly that many, for every organ
+      options.refine.iterations = iterations;
+      options.far_start_voxels = 0;
     }
     options.separate_organs = !no_separate;
     options.refine.log_every = log_path.empty() ? 0 : log_every;

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include "common/file_io.h"
@@ -50,7 +51,8 @@ int lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), 
 
 TEST_CASE("reconstruct: a patient's organs, surfaces + tets + JSON, reproducible, exit codes") {
   Folder f;
-  const std::string common = " --labels bladder=1,uterus=2,rectum=3 --model " + f.model_path();
+  // --far-start 0: 100 iterations for every organ (the untrained model starts far from the data).
+  const std::string common = " --labels bladder=1,uterus=2,rectum=3 --far-start 0 --model " + f.model_path();
   const auto r = run_cli("reconstruct " + f.labels() + common + " --out-dir " + (f / "out") + " --json " + (f / "s.json") +
                          " --tetra " + (f / "out/model.msh") + " --log " + (f / "log.csv") + " --threads 2");
   INFO(r.err);
@@ -64,6 +66,9 @@ TEST_CASE("reconstruct: a patient's organs, surfaces + tets + JSON, reproducible
   REQUIRE(j.at("organs").elements().size() == 3);
   for (const pm::Json& o : j.at("organs").elements()) {
     CHECK(o.at("iterations").as_int() == 100);
+    CHECK(o.at("schedule").as_string() == "hot");
+    CHECK(o.at("far_start_mm").as_number() == 0);
+    CHECK(o.at("start_distance_mm").as_number() > 0);
     CHECK(o.at("surface").at("fe_ready").as_bool());
     CHECK(o.at("surface").at("native_dsc").as_number() > 0.95);
     CHECK(o.at("seconds").at("network").as_number() > 0);
@@ -85,6 +90,47 @@ TEST_CASE("reconstruct: a patient's organs, surfaces + tets + JSON, reproducible
                              " --iterations 0 --format obj --out-dir " + (f / "alone"));
   CHECK(alone.exit_code == 0);
   CHECK(fs::exists(f / "alone/bladder.obj"));
+}
+
+TEST_CASE("reconstruct: a start far from the data gets the cold fit's iterations, unless --iterations says how many") {
+  Folder f;
+  const std::string common = f.labels() + " --labels bladder=1 --model " + f.model_path();
+  const auto organ = [&](const std::string& extra, const std::string& name) {
+    const auto r = run_cli("reconstruct " + common + extra + " --out-dir " + (f / name) + " --json " + (f / (name + ".json")));
+    INFO(r.err);
+    REQUIRE(r.exit_code == 0);
+    return std::make_pair(pm::Json::read(f / (name + ".json")).at("organs").elements().at(0), r.out);
+  };
+  // The default threshold: one voxel of the phantom's 0.7 x 0.7 x 5 mm grid (cbrt of its volume).
+  const double voxel = std::cbrt(0.6976744 * 0.6976744 * 5.0);
+  const auto [d, d_out] = organ("", "default");
+  CHECK(d.at("far_start_mm").as_number() == doctest::Approx(voxel).epsilon(1e-4));
+  const double start = d.at("start_distance_mm").as_number();
+  CHECK(start > 0);
+  const bool far = start > voxel;
+  CHECK(d.at("schedule").as_string() == (far ? "extended" : "hot"));
+  CHECK(d.at("iterations").as_int() == (far ? 1000 : 100));
+  // A threshold of a tenth of a voxel: this start is far.
+  const auto [t, t_out] = organ(" --far-start 0.1", "tenth");
+  REQUIRE(start > 0.1 * voxel);
+  CHECK(t.at("far_start_mm").as_number() == doctest::Approx(0.1 * voxel).epsilon(1e-4));
+  CHECK(t.at("start_distance_mm").as_number() == doctest::Approx(start));
+  CHECK(t.at("schedule").as_string() == "extended");
+  CHECK(t.at("iterations").as_int() == 1000);
+  CHECK(t_out.find("1000 iterations (extended)") != std::string::npos);
+  // --iterations is exact, whatever --far-start says.
+  const auto [e, e_out] = organ(" --far-start 0.1 --iterations 20", "exact");
+  CHECK(e.at("iterations").as_int() == 20);
+  CHECK(e.at("schedule").as_string() == "hot");
+  CHECK(e.at("far_start_mm").as_number() == 0);
+  CHECK(e_out.find("20 iterations (hot)") != std::string::npos);
+  const auto help = run_cli("reconstruct --help");
+  CHECK(help.out.find("--far-start") != std::string::npos);
+  CHECK(help.out.find("default: -1") == std::string::npos);
+  const auto bad = run_cli("reconstruct " + common + " --far-start -1 --out-dir " + (f / "bad"));
+  CHECK(bad.exit_code == 2);
+  CHECK(bad.err.find("--far-start") != std::string::npos);
+  CHECK_FALSE(fs::exists(f / "bad"));
 }
 
 TEST_CASE("reconstruct: bad input is one line, exit 1 or 2, and leaves nothing behind") {

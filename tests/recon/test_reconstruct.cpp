@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "common/error.h"
+#include "geometry/icosphere.h"
 #include "geometry/mesh_measures.h"
 #include "geometry/metrics.h"
 #include "geometry/surface_contacts.h"
@@ -37,12 +38,40 @@ recon::TrainedModel small_model() {
 
 const std::vector<recon::OrganRequest> pelvis = {{"bladder", 1}, {"uterus", 2}, {"rectum", 3}};
 
+// One organ on an isotropic 1 mm grid: an ellipsoid (semi-axes 20, 14, 10 mm), or the same with a
+// second lobe (a ball of radius 9 mm) on a neck along x, a shape no ellipsoid comes near.
+geo::LabelMap one_organ(bool lobed) {
+  Eigen::Matrix4d A = Eigen::Matrix4d::Identity();
+  A.block<3, 1>(0, 3) = Eigen::Vector3d(-40, -25, -20);
+  geo::LabelMap labels({90, 50, 40}, A, 0);
+  for (int k = 0; k < 40; ++k)
+    for (int j = 0; j < 50; ++j)
+      for (int i = 0; i < 90; ++i) {
+        const Eigen::Vector3d x = labels.world(i, j, k);
+        const bool body = (x.array() / Eigen::Array3d(20, 14, 10)).matrix().squaredNorm() <= 1;
+        const bool neck = x.x() > 0 && x.x() < 32 && x.y() * x.y() + x.z() * x.z() <= 16;
+        const bool lobe = (x - Eigen::Vector3d(36, 0, 0)).squaredNorm() <= 81;
+        if (body || (lobed && (neck || lobe))) labels.at(i, j, k) = 1;
+      }
+  return labels;
+}
+
+// Short schedules, so that the test shows the choice and not the optimisation.
+recon::ReconstructOptions short_schedules() {
+  recon::ReconstructOptions o;
+  o.refine = recon::hot_start_refinement(10);
+  o.extended_iterations = 30;
+  return o;
+}
+
 }  // namespace
 
 TEST_CASE("reconstruct: a phantom pelvis (organs 0.5 mm apart) comes out FE-ready, close to the truth, organs apart") {
   const phantom::Subject subject = phantom::generate_subject(5, 0);
   recon::TrainedModel model = small_model();
-  const recon::Reconstruction r = recon::reconstruct(subject.labels, pelvis, model, {}, "phantom");
+  recon::ReconstructOptions hot;  // the paper's 100 iterations: the untrained model starts far from the data
+  hot.far_start_voxels = 0;
+  const recon::Reconstruction r = recon::reconstruct(subject.labels, pelvis, model, hot, "phantom");
   REQUIRE(r.organs.size() == 3);
   for (int k = 0; k < 3; ++k) {
     const recon::OrganReconstruction& o = r.organs[static_cast<std::size_t>(k)];
@@ -84,6 +113,7 @@ TEST_CASE("reconstruct: two labels that touch along a wavy, oblique interface do
       }
   recon::TrainedModel model = small_model();
   recon::ReconstructOptions apart;
+  apart.far_start_voxels = 0;  // 100 iterations, as measured in docs/reconstruct.md
   const recon::Reconstruction r = recon::reconstruct(labels, {{"left", 1}, {"right", 2}}, model, apart, "touching");
   REQUIRE(r.organs.size() == 2);
   CHECK_FALSE(r.organs[0].known);  // names the model does not know: organ-agnostic slot
@@ -96,10 +126,59 @@ TEST_CASE("reconstruct: two labels that touch along a wavy, oblique interface do
   // Without the exclusion term and the repair, the two surfaces cross along the interface.
   recon::ReconstructOptions together;
   together.separate_organs = false;
+  together.far_start_voxels = 0;
   const recon::Reconstruction crossed = recon::reconstruct(labels, {{"left", 1}, {"right", 2}}, model, together, "touching");
   REQUIRE(crossed.contacts.size() == 1);
   CHECK(crossed.contacts[0].crossing_pairs > 100);
   CHECK_FALSE(crossed.fe_ready());
+}
+
+TEST_CASE("reconstruct: a start far from the data gets the extended schedule, a near one does not") {
+  recon::TrainedModel model = small_model();
+  const recon::ReconstructOptions options = short_schedules();
+  const recon::Reconstruction near = recon::reconstruct(one_organ(false), {{"bladder", 1}}, model, options, "ellipsoid");
+  const recon::Reconstruction far = recon::reconstruct(one_organ(true), {{"bladder", 1}}, model, options, "lobed");
+  const recon::OrganReconstruction& n = near.organs[0];
+  const recon::OrganReconstruction& f = far.organs[0];
+  // The threshold is one voxel (1 mm here); the start distance is the one metrics.h measures.
+  CHECK(n.far_start_mm == doctest::Approx(1.0));
+  CHECK(f.far_start_mm == doctest::Approx(1.0));
+  Rng rng(options.seed);
+  const geo::Mesh start{f.input.frame.to_world(f.start), geo::icosphere(model.template_level).F};
+  CHECK(f.start_distance_mm == doctest::Approx(geo::surface_distances(start, f.input.initial.mesh, 5000, rng).mean_symmetric));
+  INFO("start distances: ellipsoid " << n.start_distance_mm << " mm, lobed " << f.start_distance_mm << " mm");
+  CHECK(n.start_distance_mm > 0);
+  CHECK(n.start_distance_mm < 1.0);
+  CHECK(f.start_distance_mm > 2.0);
+  CHECK(n.schedule == recon::RefineSchedule::hot);
+  CHECK(n.fit.iterations == 10);
+  CHECK(f.schedule == recon::RefineSchedule::extended);
+  CHECK(f.fit.iterations == 30);
+  CHECK(std::string(recon::schedule_name(f.schedule)) == "extended");
+  CHECK(f.report.fe_ready());
+
+  // Disabled (0), or nothing to extend (the network alone; a budget no longer than the hot one).
+  recon::ReconstructOptions exact = options;
+  exact.far_start_voxels = 0;
+  const recon::OrganReconstruction e = recon::reconstruct(one_organ(true), {{"bladder", 1}}, model, exact, "lobed").organs[0];
+  CHECK(e.schedule == recon::RefineSchedule::hot);
+  CHECK(e.fit.iterations == 10);
+  CHECK(e.far_start_mm == 0);
+  CHECK(e.start_distance_mm == doctest::Approx(f.start_distance_mm));
+  recon::ReconstructOptions alone = options;
+  alone.refine.iterations = 0;
+  const recon::OrganReconstruction a = recon::reconstruct(one_organ(true), {{"bladder", 1}}, model, alone, "lobed").organs[0];
+  CHECK(a.schedule == recon::RefineSchedule::hot);
+  CHECK(a.fit.iterations == 0);
+  recon::ReconstructOptions shorter = options;
+  shorter.extended_iterations = 5;
+  CHECK(recon::reconstruct(one_organ(true), {{"bladder", 1}}, model, shorter, "lobed").organs[0].fit.iterations == 10);
+  recon::ReconstructOptions bad = options;
+  bad.far_start_voxels = -1;
+  CHECK_THROWS_AS(recon::reconstruct(one_organ(false), {{"bladder", 1}}, model, bad, "ellipsoid"), InputError);
+  bad = options;
+  bad.extended_iterations = -1;
+  CHECK_THROWS_AS(recon::reconstruct(one_organ(false), {{"bladder", 1}}, model, bad, "ellipsoid"), InputError);
 }
 
 TEST_CASE("reconstruct: the network alone, and bad requests") {
