@@ -26,7 +26,11 @@ run_one() {  # run_one TARGET
   if [ "$mode" = ci ]; then
     corpus=$build/ci_corpus/$t
     rm -rf "$corpus"
-    limit=(-runs="${ci_runs[$t]:?no ci run count for fuzz target $t in run_fuzzers.sh}" -seed=1)
+    # Without these, two runs of one seed part after ~1 s: -use_cmp=0 (the comparison operands
+    # it would splice into inputs include heap addresses), -entropic=0 and -reload=0 (the
+    # clock). With them, two runs make the same corpus byte for byte.
+    limit=(-runs="${ci_runs[$t]:?no ci run count for fuzz target $t in run_fuzzers.sh}" -seed=1 -use_cmp=0
+           -entropic=0 -reload=0)
   else
     corpus=$build/corpus/$t
     limit=(-max_total_time="$mode")

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <fstream>
 #include <string>
 
 #include "common/error.h"
@@ -16,15 +17,30 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// Writes in place (not write_file_atomic, whose temporary names are random: the code that makes
+// them would make each run's coverage differ).
+void write_plain(const fs::path& path, const pm::Bytes& bytes) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  pm::fuzz::require(static_cast<bool>(out), "the scratch file is written");
+}
+
 // The readers take paths: one scratch folder per process, removed at exit, holding the files the
 // seeds name (only their existence is checked): labels.nii.gz and truth.stl, beside cases.csv
-// and in cohort/.
+// and in cohort/. Its name has the same length in every process (the pid zero-padded), so the
+// paths the readers build, and the code they run, do not depend on the pid: a seeded run of
+// run_fuzzers.sh ci is the same on every machine.
+std::string scratch_name() {
+  std::string pid = std::to_string(::getpid());
+  return "pelvimesh_fuzz_train_" + std::string(pid.size() < 10 ? 10 - pid.size() : 0, '0') + pid;
+}
+
 struct Scratch {
-  fs::path dir = fs::temp_directory_path() / ("pelvimesh_fuzz_train_" + std::to_string(::getpid()));
+  fs::path dir = fs::temp_directory_path() / scratch_name();
   Scratch() {
     fs::create_directories(dir / "cohort");
     for (const fs::path& folder : {dir, dir / "cohort"})
-      for (const char* name : {"labels.nii.gz", "truth.stl"}) pm::write_file_atomic((folder / name).string(), std::string());
+      for (const char* name : {"labels.nii.gz", "truth.stl"}) write_plain(folder / name, {});
   }
   ~Scratch() {
     std::error_code ec;
@@ -65,14 +81,14 @@ PELVIMESH_FUZZ_TARGET(training_set) {
   const pm::Bytes bytes(data, data + size);
   bool accepted = false;
   const std::string csv = (scratch() / "cases.csv").string();
-  pm::write_file_atomic(csv, bytes, pm::Overwrite::allow);
+  write_plain(csv, bytes);
   try {
     check_set(pm::recon::train::read_manifest(csv));
     accepted = true;
   } catch (const pm::InputError&) {
   }
   const fs::path cohort = scratch() / "cohort";
-  pm::write_file_atomic((cohort / "cohort.json").string(), bytes, pm::Overwrite::allow);
+  write_plain(cohort / "cohort.json", bytes);
   try {
     check_set(pm::recon::train::read_cohort(cohort.string()));
     accepted = true;
