@@ -1,25 +1,39 @@
-// Fidelity of the reconstructions against the true surfaces (issue: the shared objective,
-// "Fidelity"): the three real atlas meshes and phantom test subjects, rasterised as sagittal
-// MRI label maps (5 mm slices, 0.7 mm in-plane, partial volume), reconstructed by marching cubes
+// Fidelity of the reconstructions against the true surfaces over slice placements (issue 18):
+// the three real atlas meshes and phantom test subjects, each rasterised as a sagittal MRI label
+// map (5 mm slices, 0.7 mm in-plane, partial volume) at `--placements` placements (slice phase
+// k / P, a tilt up to 10 degrees: recon/phantom/placement.h), reconstructed by marching cubes
 // (+ each classic smoother), slice interpolation and the cold-start fit in its variants; each
 // judged by mean symmetric point-to-surface distance and HD95 to the true mesh (mm) and by native
-// DSC against the mask. Prints one markdown table per case group.
+// DSC against the mask. Prints one markdown table per case group (mean and worst over cases
+// and placements).
 //
-// Usage: bench_fidelity SHARED_DATA_DIR [--subjects N] [--iterations K] [--methods a,b,...]
+// With --out DIR it also writes, per organ and placement, DIR/<organ>/p<k>/{mask.nii.gz,
+// truth.stl, meta.json, <method>.stl, ours.json}, for bench/run_fidelity.sh to judge with
+// ../shared/peers/peer_fidelity.py in the same run (--masks-only: the masks and truths alone).
+//
+// Usage: bench_fidelity SHARED_DATA_DIR [--subjects N] [--placements P] [--iterations K]
+//                       [--methods a,b,...] [--organs a,b,...] [--out DIR] [--masks-only]
 //   SHARED_DATA_DIR  holds real/meshes/hra_*.stl
 //   --subjects N     phantom test subjects (default 10; 0: real meshes only)
+//   --placements P   placements per organ (default 8)
 //   --methods        subset of the method names below (default: all)
+//   --organs         subset of the case names (hra_male_bladder, P002_bladder, ...)
+//   --only-placements  subset of the placements (e.g. 0,4)
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <functional>
-#include <algorithm>
 #include <map>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "common/file_io.h"
+#include "common/json.h"
 #include "geometry/io/mesh_io.h"
+#include "geometry/io/nifti.h"
 #include "geometry/mesh_checks.h"
 #include "geometry/metrics.h"
 #include "geometry/smoothing.h"
@@ -28,23 +42,32 @@
 #include "recon/organ_summary.h"
 #include "recon/phantom/cohort.h"
 #include "recon/phantom/phantom.h"
-#include "recon/phantom/rasterize.h"
+#include "recon/phantom/placement.h"
 
 namespace {
 
 using namespace pm;
 
+// One organ under one placement.
 struct Case {
-  std::string group;  // "real", "phantom bladder", ...
-  std::string name;
+  std::string group;  // "hra_male_bladder", ..., "phantom bladder", ...
+  std::string name;   // organ name, e.g. "s041_bladder"
+  int placement = 0;
+  phantom::Placement where;
   geo::Mesh truth;
   geo::LabelMap labels;
   int label = 1;
 };
 
+struct Inputs {
+  const recon::InitialSurface& mc;
+  const recon::InitialSurface& interpolated;
+  const recon::InitialSurface& mc_raw;  // marching cubes of the cleaned mask, handles kept
+};
+
 struct Method {
   std::string name;
-  std::function<geo::Mesh(const Case&, const recon::InitialSurface& mc, const recon::InitialSurface& interpolated)> run;
+  std::function<geo::Mesh(const Inputs&)> run;
 };
 
 struct Score {
@@ -52,119 +75,234 @@ struct Score {
   bool fe_ready = false;
 };
 
-recon::FitOptions fit_options(int iterations) {
-  recon::FitOptions o;
-  o.iterations = iterations;
-  return o;
-}
-
 std::vector<Method> methods(int iterations) {
   std::vector<Method> m;
-  auto smoothed = [](geo::Smoother s) {
-    return [s](const Case&, const recon::InitialSurface& mc, const recon::InitialSurface&) { return geo::smooth(mc.mesh, s); };
-  };
+  auto smoothed = [](geo::Smoother s) { return [s](const Inputs& in) { return geo::smooth(in.mc.mesh, s); }; };
   auto fitted = [iterations](auto configure, bool interpolated_target) {
-    return [=](const Case&, const recon::InitialSurface& mc, const recon::InitialSurface& interpolated) {
-      recon::FitOptions o = fit_options(iterations);
+    return [=](const Inputs& in) {
+      recon::FitOptions o;
+      o.iterations = iterations;
       configure(o);
-      static_assert(recon::default_fit_target == recon::SurfaceMethod::slice_interpolation);
-      return recon::fit_template(interpolated_target ? interpolated.mesh : mc.mesh, o).mesh;
+      const recon::InitialSurface& initial = interpolated_target ? in.interpolated : in.mc;
+      return recon::fit_template(initial.mesh, o, &initial.mask).mesh;
     };
   };
   m.push_back({"mc", smoothed(geo::Smoother::none)});
   m.push_back({"mc+laplacian", smoothed(geo::Smoother::laplacian)});
   m.push_back({"mc+taubin", smoothed(geo::Smoother::taubin)});
   m.push_back({"mc+hc", smoothed(geo::Smoother::hc)});
-  m.push_back({"interpolated", [](const Case&, const recon::InitialSurface&, const recon::InitialSurface& i) { return i.mesh; }});
+  m.push_back({"mc+windowed-sinc", smoothed(geo::Smoother::windowed_sinc)});
+  m.push_back({"interpolated", [](const Inputs& in) { return in.interpolated.mesh; }});
   auto paper = [](recon::FitOptions& o) {  // the paper's objective from the unit sphere, no repairs
     o.objective.weights.laplacian = 0.1;
     o.start_shape = recon::FitStart::sphere;
     o.coarse_levels = 0;
     o.untangle = false;
   };
-  auto sphere = [](recon::FitOptions& o) {
+  m.push_back({"fit paper (mc target)", fitted(paper, false)});
+  // The PyTorch3D recipe of peer_fidelity.py in pelvimesh's engine, and one change at a time.
+  auto torch3d = [](recon::FitOptions& o) {
+    o.iterations = 2000;
+    o.target_points = 20000;
+    o.objective.weights = {.chamfer = 1, .edge = 0, .laplacian = 0, .normal = 0, .normal_consistency = 0.01,
+                           .edge_length = 1, .laplacian_norm = 0.1};
+    o.optimizer = recon::Optimizer::sgd_momentum;
+    o.learning_rate = 1.0;
+    o.momentum = 0.9;
     o.start_shape = recon::FitStart::sphere;
     o.coarse_levels = 0;
+    o.untangle = false;
   };
-  m.push_back({"fit paper (mc target)", fitted(paper, false)});
-  m.push_back({"fit sphere (mc target)", fitted(sphere, false)});
+  m.push_back({"torch3d recipe", fitted(torch3d, false)});
+  m.push_back({"torch3d recipe (interpolated target)", fitted(torch3d, true)});
+  m.push_back({"torch3d recipe (5000 target points)", fitted([=](recon::FitOptions& o) { torch3d(o); o.target_points = 5000; }, false)});
+  m.push_back({"torch3d recipe (paper edge term)", fitted([=](recon::FitOptions& o) { torch3d(o); o.objective.weights.edge_length = 0; o.objective.weights.edge = 1; }, false)});
+  m.push_back({"torch3d recipe (squared laplacian 2)", fitted([=](recon::FitOptions& o) { torch3d(o); o.objective.weights.laplacian_norm = 0; o.objective.weights.laplacian = 2; }, false)});
+  m.push_back({"torch3d recipe (no consistency)", fitted([=](recon::FitOptions& o) { torch3d(o); o.objective.weights.normal_consistency = 0; }, false)});
+  // From the default fit on the marching-cubes target towards the recipe, one change at a time.
+  auto mc_default = [](recon::FitOptions& o) { o.target_points = 20000; };
+  m.push_back({"A: default mc 20000 + lap 0.1", fitted([=](recon::FitOptions& o) { mc_default(o); o.objective.weights.laplacian = 0.1; }, false)});
+  m.push_back({"B: default mc 20000 + lapnorm 0.1", fitted([=](recon::FitOptions& o) { mc_default(o); o.objective.weights.laplacian = 0; o.objective.weights.laplacian_norm = 0.1; }, false)});
+  m.push_back({"C: B + consistency", fitted([=](recon::FitOptions& o) { mc_default(o); o.objective.weights.laplacian = 0; o.objective.weights.laplacian_norm = 0.1; o.objective.weights.normal = 0; o.objective.weights.normal_consistency = 0.01; }, false)});
+  auto C = [=](recon::FitOptions& o) { mc_default(o); o.objective.weights.laplacian = 0; o.objective.weights.laplacian_norm = 0.1; o.objective.weights.normal = 0; o.objective.weights.normal_consistency = 0.01; };
+  m.push_back({"C interpolated", fitted(C, true)});
+  m.push_back({"C raw", [=](const Inputs& in) {
+    recon::FitOptions o;
+    o.iterations = iterations;
+    C(o);
+    return recon::fit_template(in.mc_raw.mesh, o, &in.mc_raw.mask).mesh;
+  }});
+  m.push_back({"C L5", fitted([=](recon::FitOptions& o) { C(o); o.template_level = 5; o.coarse_levels = 3; }, false)});
+  m.push_back({"C L5 interpolated", fitted([=](recon::FitOptions& o) { C(o); o.template_level = 5; o.coarse_levels = 3; }, true)});
+  m.push_back({"C lap2", fitted([=](recon::FitOptions& o) { C(o); o.objective.weights.laplacian_norm = 0; o.objective.weights.laplacian = 2; }, false)});
+  m.push_back({"C lap0.1", fitted([=](recon::FitOptions& o) { C(o); o.objective.weights.laplacian_norm = 0; o.objective.weights.laplacian = 0.1; }, false)});
+  m.push_back({"C 5000", fitted([=](recon::FitOptions& o) { C(o); o.target_points = 5000; }, false)});
+  m.push_back({"C lapnorm0.3", fitted([=](recon::FitOptions& o) { C(o); o.objective.weights.laplacian_norm = 0.3; }, false)});
+  m.push_back({"C lapnorm0.03", fitted([=](recon::FitOptions& o) { C(o); o.objective.weights.laplacian_norm = 0.03; }, false)});
+  m.push_back({"D: B + sgd 2000", fitted([=](recon::FitOptions& o) { mc_default(o); o.objective.weights.laplacian = 0; o.objective.weights.laplacian_norm = 0.1; o.optimizer = recon::Optimizer::sgd_momentum; o.learning_rate = 1.0; o.iterations = 2000; }, false)});
+  m.push_back({"E: B + adam 2000", fitted([=](recon::FitOptions& o) { mc_default(o); o.objective.weights.laplacian = 0; o.objective.weights.laplacian_norm = 0.1; o.iterations = 2000; }, false)});
+  m.push_back({"F: torch3d paper edge + ellipsoid coarse", fitted([=](recon::FitOptions& o) { torch3d(o); o.objective.weights.edge_length = 0; o.objective.weights.edge = 1; o.start_shape = recon::FitStart::ellipsoid; o.coarse_levels = 2; o.untangle = true; }, false)});
+  m.push_back({"torch3d recipe (adam 1000)", fitted([=](recon::FitOptions& o) { torch3d(o); o.optimizer = recon::Optimizer::adam; o.learning_rate = 0.01; o.iterations = 1000; }, false)});
   m.push_back({"fit default (mc target)", fitted([](recon::FitOptions&) {}, false)});
-  m.push_back({"fit sphere", fitted(sphere, true)});
   m.push_back({"fit default", fitted([](recon::FitOptions&) {}, true)});
+  m.push_back({"fit default (mc target, 20000)", fitted([](recon::FitOptions& o) { o.target_points = 20000; }, false)});
+  m.push_back({"fit default (mc target, 20000, lap 0.5)", fitted([](recon::FitOptions& o) { o.target_points = 20000; o.objective.weights.laplacian = 0.5; }, false)});
+  m.push_back({"fit default (mc target, 20000, 2000 it)", fitted([](recon::FitOptions& o) { o.target_points = 20000; o.iterations = 2000; }, false)});
   return m;
 }
 
-std::vector<Case> real_cases(const std::string& shared) {
-  std::vector<Case> cases;
-  for (const std::string name : {"hra_male_bladder", "hra_female_uterus", "hra_male_rectum"}) {
-    Case c{"real", name, geo::read_mesh(shared + "/real/meshes/" + name + ".stl"), {}, 1};
-    Rng rng(0);
-    const phantom::ImageGrid grid = phantom::sagittal_mri_grid({&c.truth}, {}, rng);
-    c.labels = phantom::rasterize({&c.truth}, {1}, grid);
-    cases.push_back(std::move(c));
-  }
-  return cases;
+std::string file_name(const std::string& method) {
+  std::string s;
+  for (char c : method) s += (std::isalnum(static_cast<unsigned char>(c)) || c == '+') ? c : '_';
+  while (!s.empty() && s.back() == '_') s.pop_back();
+  return s;
 }
 
-std::vector<Case> phantom_cases(int subjects) {
-  std::vector<Case> cases;
+bool chosen(const std::vector<std::string>& only, const std::string& name) {
+  return only.empty() || std::find(only.begin(), only.end(), name) != only.end();
+}
+
+// Every organ of the study at every placement, real first.
+std::vector<Case> cases(const std::string& shared, int subjects, int placements, const std::vector<std::string>& organs) {
+  std::vector<Case> out;
+  for (const std::string name : {"hra_male_bladder", "hra_female_uterus", "hra_male_rectum"}) {
+    if (!chosen(organs, name)) continue;
+    const geo::Mesh mesh = geo::read_mesh(shared + "/real/meshes/" + name + ".stl");
+    for (int k = 0; k < placements; ++k) {
+      const phantom::Placement p = phantom::placement(k, placements);
+      phantom::PlacedAnatomy placed = phantom::place({&mesh}, {1}, p);
+      out.push_back({name, name, k, p, std::move(placed.truth[0]), std::move(placed.labels), 1});
+    }
+  }
   const int cohort = 50;  // the test split of a 50-subject cohort (seed 0): 10 subjects
   const std::vector<phantom::Split> split = phantom::assign_splits(cohort, 0);
   phantom::PhantomOptions options;
-  for (int i = 0; i < cohort && static_cast<int>(cases.size()) < 3 * subjects; ++i) {
+  int taken = 0;
+  for (int i = 0; i < cohort && taken < subjects; ++i) {
     if (split[static_cast<std::size_t>(i)] != phantom::Split::test) continue;
+    ++taken;
+    const std::string id = phantom::subject_id(i, cohort);
+    bool wanted = false;
+    for (phantom::Organ organ : phantom::kOrgans) wanted |= chosen(organs, id + "_" + phantom::organ_name(organ));
+    if (!wanted) continue;
     const phantom::Subject s = phantom::generate_subject(0, i, options);
-    for (phantom::Organ organ : phantom::kOrgans) {
-      const int o = static_cast<int>(organ);
-      cases.push_back({std::string("phantom ") + phantom::organ_name(organ), phantom::subject_id(i, cohort),
-                       s.surfaces[static_cast<std::size_t>(o)], s.labels, options.labels[static_cast<std::size_t>(o)]});
+    const std::vector<const geo::Mesh*> meshes{&s.surfaces[0], &s.surfaces[1], &s.surfaces[2]};
+    const std::vector<int> labels(options.labels.begin(), options.labels.end());
+    for (int k = 0; k < placements; ++k) {
+      const phantom::Placement p = phantom::placement(k, placements);
+      const phantom::PlacedAnatomy placed = phantom::place(meshes, labels, p, options.mri);
+      for (phantom::Organ organ : phantom::kOrgans) {
+        const int o = static_cast<int>(organ);
+        const std::string name = id + "_" + phantom::organ_name(organ);
+        if (!chosen(organs, name)) continue;
+        out.push_back({std::string("phantom ") + phantom::organ_name(organ), name, k, p,
+                       placed.truth[static_cast<std::size_t>(o)], placed.labels, labels[static_cast<std::size_t>(o)]});
+      }
     }
   }
-  return cases;
+  return out;
+}
+
+Json score_json(const Score& s) {
+  Json j = Json::object();
+  j["mssd_mm"] = s.mean;
+  j["hd95_mm"] = s.hd95;
+  j["native_dsc"] = s.dsc;
+  j["fe_ready"] = s.fe_ready;
+  j["seconds"] = s.seconds;
+  return j;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: bench_fidelity SHARED_DATA_DIR [--subjects N] [--iterations K] [--methods a,b]\n");
+    std::fprintf(stderr,
+                 "usage: bench_fidelity SHARED_DATA_DIR [--subjects N] [--placements P] [--iterations K] "
+                 "[--methods a,b] [--organs a,b] [--out DIR] [--masks-only]\n");
     return 2;
   }
   const std::string shared = argv[1];
-  int subjects = 10, iterations = 1000;
-  std::vector<std::string> only;
-  for (int a = 2; a + 1 < argc; a += 2) {
+  int subjects = 10, placements = 8, iterations = 1000;
+  bool masks_only = false;
+  std::string out_dir;
+  std::vector<std::string> only, organs;
+  std::vector<int> only_placements;
+  auto list = [](const char* text) {
+    std::vector<std::string> items;
+    std::stringstream stream(text);
+    for (std::string item; std::getline(stream, item, ',');) items.push_back(item);
+    return items;
+  };
+  for (int a = 2; a < argc; ++a) {
     const std::string flag = argv[a];
-    if (flag == "--subjects") subjects = std::atoi(argv[a + 1]);
-    else if (flag == "--iterations") iterations = std::atoi(argv[a + 1]);
-    else if (flag == "--methods") {
-      std::stringstream list(argv[a + 1]);
-      for (std::string item; std::getline(list, item, ',');) only.push_back(item);
-    } else {
+    if (flag == "--masks-only") {
+      masks_only = true;
+      continue;
+    }
+    if (a + 1 >= argc) {
+      std::fprintf(stderr, "bench_fidelity: %s needs a value\n", flag.c_str());
+      return 2;
+    }
+    const char* value = argv[++a];
+    if (flag == "--subjects") subjects = std::atoi(value);
+    else if (flag == "--placements") placements = std::atoi(value);
+    else if (flag == "--iterations") iterations = std::atoi(value);
+    else if (flag == "--methods") only = list(value);
+    else if (flag == "--organs") organs = list(value);
+    else if (flag == "--only-placements") {
+      for (const std::string& k : list(value)) only_placements.push_back(std::atoi(k.c_str()));
+    }
+    else if (flag == "--out") out_dir = value;
+    else {
       std::fprintf(stderr, "bench_fidelity: unknown option %s\n", flag.c_str());
       return 2;
     }
   }
-  std::vector<Method> all = methods(iterations);
-  std::vector<Method> chosen;
-  for (const Method& m : all)
-    if (only.empty() || std::find(only.begin(), only.end(), m.name) != only.end()) chosen.push_back(m);
+  if (masks_only && out_dir.empty()) {
+    std::fprintf(stderr, "bench_fidelity: --masks-only needs --out DIR\n");
+    return 2;
+  }
+  std::vector<Method> chosen_methods;
+  for (const Method& m : methods(iterations))
+    if (chosen(only, m.name)) chosen_methods.push_back(m);
 
-  std::vector<Case> cases = real_cases(shared);
-  for (Case& c : phantom_cases(subjects)) cases.push_back(std::move(c));
-
-  // scores[group][method] over the cases of the group; real cases are also printed one by one.
+  // scores[group][method] over the cases and placements of the group.
   std::map<std::string, std::map<std::string, std::vector<Score>>> scores;
   std::vector<std::string> groups;
-  for (const Case& c : cases) {
+  for (const Case& c : cases(shared, subjects, placements, organs)) {
+    if (!only_placements.empty() &&
+        std::find(only_placements.begin(), only_placements.end(), c.placement) == only_placements.end())
+      continue;
     if (std::find(groups.begin(), groups.end(), c.group) == groups.end()) groups.push_back(c.group);
+    std::string dir;
+    if (!out_dir.empty()) {
+      dir = out_dir + "/" + c.name + "/p" + std::to_string(c.placement);
+      std::filesystem::create_directories(dir);
+      geo::write_label_map(dir + "/mask.nii.gz", c.labels);
+      geo::write_mesh(dir + "/truth.stl", c.truth);
+      Json meta = Json::object();
+      meta["group"] = c.group;
+      meta["organ"] = c.name;
+      meta["placement"] = c.placement;
+      meta["label"] = c.label;
+      meta["slice_phase"] = c.where.slice_phase;
+      meta["tilt_deg"] = c.where.tilt_deg;
+      meta["tilt_axis"] = Json::array({c.where.tilt_axis.x(), c.where.tilt_axis.y(), c.where.tilt_axis.z()});
+      write_file_atomic(dir + "/meta.json", meta.dump(1) + "\n");
+      if (masks_only) continue;
+    }
     recon::InitialSurfaceOptions mc_options, interpolated_options;
     interpolated_options.method = recon::SurfaceMethod::slice_interpolation;
     const recon::InitialSurface mc = recon::initial_surface(c.labels, {c.label}, c.name, mc_options);
     const recon::InitialSurface interpolated = recon::initial_surface(c.labels, {c.label}, c.name, interpolated_options);
-    for (const Method& m : chosen) {
+    recon::InitialSurfaceOptions raw_options;
+    raw_options.remove_handles = false;
+    const recon::InitialSurface mc_raw = recon::initial_surface(c.labels, {c.label}, c.name, raw_options);
+    Json ours = Json::object();
+    for (const Method& m : chosen_methods) {
       const auto t0 = std::chrono::steady_clock::now();
-      const geo::Mesh mesh = m.run(c, mc, interpolated);
+      const geo::Mesh mesh = m.run(Inputs{mc, interpolated, mc_raw});
       Score s;
       s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       Rng rng(1);
@@ -175,32 +313,40 @@ int main(int argc, char** argv) {
       s.dsc = facts.native_dsc;
       s.fe_ready = facts.report.fe_ready();
       scores[c.group][m.name].push_back(s);
-      std::fprintf(stderr, "%-16s %-8s %-36s mean %.3f mm  hd95 %.3f mm  DSC %.4f  %s  %.2f s\n", c.group.c_str(),
-                   c.name.c_str(), m.name.c_str(), s.mean, s.hd95, s.dsc, s.fe_ready ? "FE-ready" : "NOT FE-ready", s.seconds);
-      if (c.group == "real") scores[c.name][m.name].push_back(s);
+      std::fprintf(stderr, "%-18s p%d %-28s mean %.3f mm  hd95 %.3f mm  DSC %.4f  %s  %.2f s\n", c.name.c_str(),
+                   c.placement, m.name.c_str(), s.mean, s.hd95, s.dsc, s.fe_ready ? "FE-ready" : "NOT FE-ready",
+                   s.seconds);
+      if (!dir.empty()) {
+        geo::write_mesh(dir + "/" + file_name(m.name) + ".stl", mesh);
+        ours[m.name] = score_json(s);
+      }
     }
-    if (c.group == "real") groups.push_back(c.name);
+    if (!dir.empty()) write_file_atomic(dir + "/ours.json", ours.dump(1) + "\n");
   }
+  if (masks_only) return 0;
   for (const std::string& g : groups) {
-    if (g == "real") continue;
     const std::size_t n = scores[g].begin()->second.size();
-    std::printf("\n### %s (%zu case%s, %d fit iterations)\n\n", g.c_str(), n, n == 1 ? "" : "s", iterations);
-    std::printf("| method | mean dist (mm) | HD95 (mm) | native DSC (min) | FE-ready | time (s) |\n|---|---|---|---|---|---|\n");
-    for (const Method& m : chosen) {
+    std::printf("\n### %s (%zu organ placements, %d fit iterations)\n\n", g.c_str(), n, iterations);
+    std::printf(
+        "| method | mean dist (mm) | worst | HD95 (mm) | worst | native DSC | worst | FE-ready | time (s) |\n"
+        "|---|---|---|---|---|---|---|---|---|\n");
+    for (const Method& m : chosen_methods) {
       const std::vector<Score>& v = scores[g][m.name];
-      Score mean;
-      double min_dsc = 1;
+      Score mean, worst;
+      worst.dsc = 1;
       int ready = 0;
       for (const Score& s : v) {
         mean.mean += s.mean / v.size();
         mean.hd95 += s.hd95 / v.size();
         mean.dsc += s.dsc / v.size();
         mean.seconds += s.seconds / v.size();
-        min_dsc = std::min(min_dsc, s.dsc);
+        worst.mean = std::max(worst.mean, s.mean);
+        worst.hd95 = std::max(worst.hd95, s.hd95);
+        worst.dsc = std::min(worst.dsc, s.dsc);
         ready += s.fe_ready ? 1 : 0;
       }
-      std::printf("| %s | %.3f | %.3f | %.4f (%.4f) | %d/%zu | %.2f |\n", m.name.c_str(), mean.mean, mean.hd95, mean.dsc,
-                  min_dsc, ready, v.size(), mean.seconds);
+      std::printf("| %s | %.3f | %.3f | %.3f | %.3f | %.4f | %.4f | %d/%zu | %.2f |\n", m.name.c_str(), mean.mean,
+                  worst.mean, mean.hd95, worst.hd95, mean.dsc, worst.dsc, ready, v.size(), mean.seconds);
     }
   }
   return 0;
