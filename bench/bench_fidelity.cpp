@@ -75,15 +75,21 @@ struct Score {
   bool fe_ready = false;
 };
 
+// The initial surface a fit variant starts from (and, with FitData::initial_surface, is fitted to).
+enum class Start { interpolated, mc, mc_raw };
+
 std::vector<Method> methods(int iterations) {
   std::vector<Method> m;
   auto smoothed = [](geo::Smoother s) { return [s](const Inputs& in) { return geo::smooth(in.mc.mesh, s); }; };
-  auto fitted = [iterations](auto configure, bool interpolated_target) {
+  // A fit from the default options changed by `configure` (run with the bench's iteration count
+  // unless `configure` sets its own).
+  auto fitted = [iterations](auto configure, Start start = Start::interpolated) {
     return [=](const Inputs& in) {
       recon::FitOptions o;
       o.iterations = iterations;
       configure(o);
-      const recon::InitialSurface& initial = interpolated_target ? in.interpolated : in.mc;
+      const recon::InitialSurface& initial =
+          start == Start::interpolated ? in.interpolated : start == Start::mc ? in.mc : in.mc_raw;
       return recon::fit_template(initial.mesh, o, &initial.mask).mesh;
     };
   };
@@ -93,15 +99,21 @@ std::vector<Method> methods(int iterations) {
   m.push_back({"mc+hc", smoothed(geo::Smoother::hc)});
   m.push_back({"mc+windowed-sinc", smoothed(geo::Smoother::windowed_sinc)});
   m.push_back({"interpolated", [](const Inputs& in) { return in.interpolated.mesh; }});
-  auto paper = [](recon::FitOptions& o) {  // the paper's objective from the unit sphere, no repairs
-    o.objective.weights.laplacian = 0.1;
+
+  // The paper's objective from the unit sphere on the marching-cubes surface, no repairs.
+  auto paper = [](recon::FitOptions& o) {
+    o.data = recon::FitData::initial_surface;
+    o.objective = recon::paper_objective();
+    o.target_points = 5000;
     o.start_shape = recon::FitStart::sphere;
     o.coarse_levels = 0;
     o.untangle = false;
   };
-  m.push_back({"fit paper (mc target)", fitted(paper, false)});
-  // The PyTorch3D recipe of peer_fidelity.py in pelvimesh's engine, and one change at a time.
+  m.push_back({"fit paper (mc target)", fitted(paper, Start::mc)});
+  // The PyTorch3D recipe of peer_fidelity.py in pelvimesh's engine (20000 points on the
+  // marching-cubes surface, SGD lr 1 momentum 0.9, 2000 steps from the unit sphere).
   auto torch3d = [](recon::FitOptions& o) {
+    o.data = recon::FitData::initial_surface;
     o.iterations = 2000;
     o.target_points = 20000;
     o.objective.weights = {.chamfer = 1, .edge = 0, .laplacian = 0, .normal = 0, .normal_consistency = 0.01,
@@ -113,41 +125,38 @@ std::vector<Method> methods(int iterations) {
     o.coarse_levels = 0;
     o.untangle = false;
   };
-  m.push_back({"torch3d recipe", fitted(torch3d, false)});
-  m.push_back({"torch3d recipe (interpolated target)", fitted(torch3d, true)});
-  m.push_back({"torch3d recipe (5000 target points)", fitted([=](recon::FitOptions& o) { torch3d(o); o.target_points = 5000; }, false)});
-  m.push_back({"torch3d recipe (paper edge term)", fitted([=](recon::FitOptions& o) { torch3d(o); o.objective.weights.edge_length = 0; o.objective.weights.edge = 1; }, false)});
-  m.push_back({"torch3d recipe (squared laplacian 2)", fitted([=](recon::FitOptions& o) { torch3d(o); o.objective.weights.laplacian_norm = 0; o.objective.weights.laplacian = 2; }, false)});
-  m.push_back({"torch3d recipe (no consistency)", fitted([=](recon::FitOptions& o) { torch3d(o); o.objective.weights.normal_consistency = 0; }, false)});
-  // From the default fit on the marching-cubes target towards the recipe, one change at a time.
-  auto mc_default = [](recon::FitOptions& o) { o.target_points = 20000; };
-  m.push_back({"A: default mc 20000 + lap 0.1", fitted([=](recon::FitOptions& o) { mc_default(o); o.objective.weights.laplacian = 0.1; }, false)});
-  m.push_back({"B: default mc 20000 + lapnorm 0.1", fitted([=](recon::FitOptions& o) { mc_default(o); o.objective.weights.laplacian = 0; o.objective.weights.laplacian_norm = 0.1; }, false)});
-  m.push_back({"C: B + consistency", fitted([=](recon::FitOptions& o) { mc_default(o); o.objective.weights.laplacian = 0; o.objective.weights.laplacian_norm = 0.1; o.objective.weights.normal = 0; o.objective.weights.normal_consistency = 0.01; }, false)});
-  auto C = [=](recon::FitOptions& o) { mc_default(o); o.objective.weights.laplacian = 0; o.objective.weights.laplacian_norm = 0.1; o.objective.weights.normal = 0; o.objective.weights.normal_consistency = 0.01; };
-  m.push_back({"C interpolated", fitted(C, true)});
-  m.push_back({"C raw", [=](const Inputs& in) {
-    recon::FitOptions o;
-    o.iterations = iterations;
-    C(o);
-    return recon::fit_template(in.mc_raw.mesh, o, &in.mc_raw.mask).mesh;
-  }});
-  m.push_back({"C L5", fitted([=](recon::FitOptions& o) { C(o); o.template_level = 5; o.coarse_levels = 3; }, false)});
-  m.push_back({"C L5 interpolated", fitted([=](recon::FitOptions& o) { C(o); o.template_level = 5; o.coarse_levels = 3; }, true)});
-  m.push_back({"C lap2", fitted([=](recon::FitOptions& o) { C(o); o.objective.weights.laplacian_norm = 0; o.objective.weights.laplacian = 2; }, false)});
-  m.push_back({"C lap0.1", fitted([=](recon::FitOptions& o) { C(o); o.objective.weights.laplacian_norm = 0; o.objective.weights.laplacian = 0.1; }, false)});
-  m.push_back({"C 5000", fitted([=](recon::FitOptions& o) { C(o); o.target_points = 5000; }, false)});
-  m.push_back({"C lapnorm0.3", fitted([=](recon::FitOptions& o) { C(o); o.objective.weights.laplacian_norm = 0.3; }, false)});
-  m.push_back({"C lapnorm0.03", fitted([=](recon::FitOptions& o) { C(o); o.objective.weights.laplacian_norm = 0.03; }, false)});
-  m.push_back({"D: B + sgd 2000", fitted([=](recon::FitOptions& o) { mc_default(o); o.objective.weights.laplacian = 0; o.objective.weights.laplacian_norm = 0.1; o.optimizer = recon::Optimizer::sgd_momentum; o.learning_rate = 1.0; o.iterations = 2000; }, false)});
-  m.push_back({"E: B + adam 2000", fitted([=](recon::FitOptions& o) { mc_default(o); o.objective.weights.laplacian = 0; o.objective.weights.laplacian_norm = 0.1; o.iterations = 2000; }, false)});
-  m.push_back({"F: torch3d paper edge + ellipsoid coarse", fitted([=](recon::FitOptions& o) { torch3d(o); o.objective.weights.edge_length = 0; o.objective.weights.edge = 1; o.start_shape = recon::FitStart::ellipsoid; o.coarse_levels = 2; o.untangle = true; }, false)});
-  m.push_back({"torch3d recipe (adam 1000)", fitted([=](recon::FitOptions& o) { torch3d(o); o.optimizer = recon::Optimizer::adam; o.learning_rate = 0.01; o.iterations = 1000; }, false)});
-  m.push_back({"fit default (mc target)", fitted([](recon::FitOptions&) {}, false)});
-  m.push_back({"fit default", fitted([](recon::FitOptions&) {}, true)});
-  m.push_back({"fit default (mc target, 20000)", fitted([](recon::FitOptions& o) { o.target_points = 20000; }, false)});
-  m.push_back({"fit default (mc target, 20000, lap 0.5)", fitted([](recon::FitOptions& o) { o.target_points = 20000; o.objective.weights.laplacian = 0.5; }, false)});
-  m.push_back({"fit default (mc target, 20000, 2000 it)", fitted([](recon::FitOptions& o) { o.target_points = 20000; o.iterations = 2000; }, false)});
+  m.push_back({"torch3d recipe (pelvimesh engine)", fitted(torch3d, Start::mc)});
+  // Why the recipe is closer on bladders: one change at a time (docs/fidelity.md).
+  m.push_back({"why: recipe, interpolated target", fitted(torch3d, Start::interpolated)});
+  m.push_back({"why: recipe, 5000 target points", fitted([=](recon::FitOptions& o) { torch3d(o); o.target_points = 5000; }, Start::mc)});
+  m.push_back({"why: recipe, edge term of eq. 4", fitted([=](recon::FitOptions& o) { torch3d(o); o.objective.weights.edge_length = 0; o.objective.weights.edge = 1; }, Start::mc)});
+  m.push_back({"why: recipe, squared Laplacian 2", fitted([=](recon::FitOptions& o) { torch3d(o); o.objective.weights.laplacian_norm = 0; o.objective.weights.laplacian = 2; }, Start::mc)});
+  m.push_back({"why: recipe, no consistency", fitted([=](recon::FitOptions& o) { torch3d(o); o.objective.weights.normal_consistency = 0; }, Start::mc)});
+  m.push_back({"why: recipe, Adam 1000", fitted([=](recon::FitOptions& o) { torch3d(o); o.optimizer = recon::Optimizer::adam; o.learning_rate = 0.01; o.iterations = 1000; }, Start::mc)});
+  // From the previous default on the marching-cubes target towards the new default.
+  auto previous = [](recon::FitOptions& o) {  // the default fit of session 4
+    o.data = recon::FitData::initial_surface;
+    o.objective = recon::interpolation_fit_objective();
+    o.target_points = 5000;
+  };
+  m.push_back({"fit interpolation (previous default)", fitted(previous)});
+  auto previous_mc = [=](recon::FitOptions& o) { previous(o); o.target_points = 20000; };
+  m.push_back({"why: previous on mc, 20000", fitted(previous_mc, Start::mc)});
+  m.push_back({"why: + Laplacian 0.1", fitted([=](recon::FitOptions& o) { previous_mc(o); o.objective.weights.laplacian = 0.1; }, Start::mc)});
+  auto lapnorm = [=](recon::FitOptions& o) { previous_mc(o); o.objective.weights.laplacian = 0; o.objective.weights.laplacian_norm = 0.1; };
+  m.push_back({"why: + unsquared Laplacian 0.1", fitted(lapnorm, Start::mc)});
+  m.push_back({"why: + consistency, no normal term", fitted([=](recon::FitOptions& o) { lapnorm(o); o.objective.weights.normal = 0; o.objective.weights.normal_consistency = 0.01; }, Start::mc)});
+  m.push_back({"why: + SGD 2000", fitted([=](recon::FitOptions& o) { lapnorm(o); o.optimizer = recon::Optimizer::sgd_momentum; o.learning_rate = 1.0; o.iterations = 2000; }, Start::mc)});
+
+  m.push_back({"fit default", fitted([](recon::FitOptions&) {})});
+  m.push_back({"fit default, interpolated data", fitted([](recon::FitOptions& o) { o.data = recon::FitData::initial_surface; })});
+  m.push_back({"fit lapnorm 0.2", fitted([](recon::FitOptions& o) { o.objective.weights.laplacian_norm = 0.2; })});
+  m.push_back({"fit lapnorm 0.3", fitted([](recon::FitOptions& o) { o.objective.weights.laplacian_norm = 0.3; })});
+  m.push_back({"fit 5000", fitted([](recon::FitOptions& o) { o.target_points = 5000; })});
+  m.push_back({"fit L5", fitted([](recon::FitOptions& o) { o.template_level = 5; o.coarse_levels = 3; })});
+  m.push_back({"fit L5 2000", fitted([](recon::FitOptions& o) { o.template_level = 5; o.coarse_levels = 3; o.iterations = 2000; })});
+  m.push_back({"fit 2000", fitted([](recon::FitOptions& o) { o.iterations = 2000; })});
+  m.push_back({"fit decay 0.1", fitted([](recon::FitOptions& o) { o.final_lr_factor = 0.1; })});
   return m;
 }
 

@@ -13,6 +13,7 @@
 #include "geometry/sampling.h"
 #include "optim/objective.h"
 #include "optim/optimizer.h"
+#include "recon/fit.h"
 
 namespace {
 
@@ -22,13 +23,13 @@ struct Setup {
   geo::Mesh sphere = geo::icosphere(4);
   optim::MeshStructure structure = optim::MeshStructure::from_faces(sphere.F, static_cast<int>(sphere.V.rows()));
   std::unique_ptr<optim::Target> target;
-  Setup() {
-    // Target: an ellipsoid (the organ), 5000 points with normals.
+  explicit Setup(int target_points = 5000) {
+    // Target: an ellipsoid (the organ), 5000 points with normals (the fit's default: 20000).
     geo::Mesh ellipsoid = geo::icosphere(5);
     ellipsoid.V.col(0) *= 0.6;
     ellipsoid.V.col(2) *= 0.8;
     Rng rng(1);
-    const auto samples = geo::sample_surface(ellipsoid.V, ellipsoid.F, 5000, rng);
+    const auto samples = geo::sample_surface(ellipsoid.V, ellipsoid.F, target_points, rng);
     target = std::make_unique<optim::Target>(samples.points.cast<float>(),
                                              geo::sample_normals(ellipsoid.V, ellipsoid.F, samples).cast<float>());
   }
@@ -40,9 +41,9 @@ struct Setup {
 // back after the Adam step, a 30 KB copy), so the state named is the state measured: the
 // positions decide the nearest-neighbour work, and stepping on would turn the cold start into a
 // converging fit.
-void objective_iteration(benchmark::State& state) {
+void iteration(benchmark::State& state, int target_points, const optim::ObjectiveOptions& options) {
   ThreadLimit limit(static_cast<int>(state.range(0)));
-  Setup s;
+  Setup s(target_points);
   geo::MatX3d start = s.sphere.V;
   if (state.range(1) == 1) {
     start.col(0) *= 0.6;
@@ -56,12 +57,19 @@ void objective_iteration(benchmark::State& state) {
   optim::ObjectiveWorkspace workspace;
   for (auto _ : state) {
     tape.clear();
-    const auto terms = optim::evaluate_objective(tape.leaf(V), s.structure, *s.target, {}, rng, workspace);
+    const auto terms = optim::evaluate_objective(tape.leaf(V), s.structure, *s.target, options, rng, workspace);
     V.zero_grad();
     tape.backward(terms.total);
     adam.step();
     V.value = start_f;
   }
+}
+
+// The paper's objective against 5000 target points.
+void objective_iteration(benchmark::State& state) { iteration(state, 5000, {}); }
+// The fit's default objective (recon/fit.h) against its target points (20000).
+void fit_objective_iteration(benchmark::State& state) {
+  iteration(state, recon::FitOptions{}.target_points, recon::default_fit_objective());
 }
 
 // A fit from the unit sphere, as the PyTorch peer times its loop: each benchmark iteration runs
@@ -170,6 +178,7 @@ void losses_tape(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(objective_iteration)->ArgsProduct({{1, 2}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(fit_objective_iteration)->ArgsProduct({{1, 2}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(fit_from_sphere)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(losses_tape)->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK(sampling_5000)->Unit(benchmark::kMicrosecond)->UseRealTime();

@@ -3,7 +3,7 @@
 bench_fidelity --out DIR wrote, and makes the table of docs/fidelity.md (bench/run_fidelity.sh
 calls it; run with /usr/bin/python3).
 
-  fidelity_peers.py peers DIR [--cache C] [--peer P] [--torch-iterations N]
+  fidelity_peers.py peers DIR [--cache C] [--peer P] [--torch-iterations N] [--match REGEX]
       the peer's own rows (mc, slicer, torch3d) per placement, cached in C by the hashes of the
       mask and the truth (the PyTorch3D row takes ~1-2 minutes a mask and does not depend on
       pelvimesh's code)
@@ -14,7 +14,7 @@ calls it; run with /usr/bin/python3).
       markdown: per group of organs, each method's mean and worst over organs and placements
       of the mean symmetric distance, HD95, native DSC, and time
 """
-import argparse, glob, hashlib, json, os, subprocess, sys
+import argparse, glob, hashlib, json, os, re, subprocess, sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DEFAULT_PEER = os.path.normpath(os.path.join(HERE, '..', '..', '..', 'shared', 'peers', 'peer_fidelity.py'))
@@ -59,7 +59,7 @@ def run_peer(peer, d, out, torch_iterations, candidates=()):
 
 def cmd_peers(a):
     os.makedirs(a.cache, exist_ok=True)
-    todo = placements(a.dir)
+    todo = [d for d in placements(a.dir) if re.search(a.match, d)]
     for n, d in enumerate(todo):
         out = cache_path(a.cache, d, a.torch_iterations)
         if os.path.exists(out):
@@ -108,6 +108,11 @@ def cmd_table(a):
             for method, t in times.items():
                 r = dict(jr[method.replace(' ', '_')]); r['seconds'] = t['seconds']
                 rows[method] = r
+            # Where the PyTorch3D peer did not run, the judge's own rows give VTK's marching cubes
+            # and the Slicer pipeline (the same code, run with --torch-iterations 0).
+            for k, label in (('mc', 'marching cubes (VTK)'), ('slicer', '3D Slicer default')):
+                if label not in rows and k in jr:
+                    rows[label] = jr[k]
         for name, r in rows.items():
             groups[g].setdefault(name, []).append(r)
     wanted = a.methods.split(',') if a.methods else None
@@ -136,6 +141,7 @@ def main():
     ap.add_argument('--peer', default=DEFAULT_PEER)
     ap.add_argument('--torch-iterations', type=int, default=2000)
     ap.add_argument('--methods', default='')
+    ap.add_argument('--match', default='.', help='peers: only the case folders matching this regular expression')
     a = ap.parse_args()
     if a.cache is None:
         a.cache = os.path.join(a.dir, '..', 'peer_cache')

@@ -39,6 +39,19 @@ ObjectiveTerms evaluate_objective(const ad::Tensor<float>& V, const MeshStructur
   if (np > 0) work.queries.topRows(np) = samples;
   for (Eigen::Index f = 0; f < nf; ++f)  // n_gt per face: the normal of the target point nearest to its centroid
     work.queries.row(np + f) = (vertices.row(s.F(f, 0)) + vertices.row(s.F(f, 1)) + vertices.row(s.F(f, 2))) / 3.0f;
+  // The target points of the chamfer's second direction: all, or a fresh draw.
+  const Eigen::Index nq = target.points.rows();
+  const bool drawn = np > 0 && options.target_samples > 0 && nq > options.target_samples;
+  if (drawn) {
+    work.target_pick.resize(static_cast<std::size_t>(options.target_samples));
+    work.target_subset.resize(options.target_samples, 3);
+    for (Eigen::Index k = 0; k < options.target_samples; ++k) {
+      const int q = static_cast<int>(rng.below(static_cast<std::uint64_t>(nq)));
+      work.target_pick[static_cast<std::size_t>(k)] = q;
+      work.target_subset.row(k) = target.points.row(q);
+    }
+  }
+  const ad::Matrix<float>& second = drawn ? work.target_subset : target.points;
   const bool gradients = tape.grad_enabled() && tape.needs_grad(V.id());
   auto gradient = [&](ad::Matrix<float>& g) { return gradients ? &g : nullptr; };
   float edge = 0, laplacian = 0, normal = 0, consistency = 0, edge_length = 0, laplacian_norm = 0, exclusion = 0;
@@ -56,7 +69,7 @@ ObjectiveTerms evaluate_objective(const ad::Tensor<float>& V, const MeshStructur
       [&] {
         if (np == 0) return;
         work.mesh_grid.build(samples);
-        work.mesh_grid.nearest_all(target.points, work.to_mesh, work.squared_mesh);
+        work.mesh_grid.nearest_all(second, work.to_mesh, work.squared_mesh);
       },
       [&] {
         if (w.edge != 0) edge = edge_term(vertices, s, gradient(work.edge_gradient));
@@ -76,7 +89,7 @@ ObjectiveTerms evaluate_objective(const ad::Tensor<float>& V, const MeshStructur
   };
   if (w.chamfer != 0)
     accumulate(terms.chamfer,
-               chamfer_loss(P, tape.constant(target.points),
+               chamfer_loss(P, tape.constant(target.points), tape.constant(second),
                             std::span<const int>(work.to_target.data(), static_cast<std::size_t>(np)), work.to_mesh),
                w.chamfer);
   if (w.edge != 0) accumulate(terms.edge, record_term("edge_loss", V, edge, work.edge_gradient), w.edge);

@@ -47,6 +47,11 @@ struct Target {
 struct ObjectiveOptions {
   ObjectiveWeights weights;
   int mesh_samples = 5000;  // points resampled on the mesh each evaluation; 0: use the vertices
+  // Target points matched to the mesh in the chamfer's second direction, drawn anew (uniformly,
+  // with replacement) at each evaluation when the target holds more; 0: all of them. The first
+  // direction always sees every target point: a dense target costs no more queries, and the
+  // second mean is estimated without bias.
+  int target_samples = 5000;
 };
 
 // The buffers of one evaluation, reused by the next one so that a fit's inner loop allocates
@@ -59,6 +64,8 @@ struct ObjectiveWorkspace {
   ad::Matrix<float> sample_bary;
   geo::PointGrid<float>::Points queries;  // the mesh samples, then the face centroids
   std::vector<int> to_target, to_mesh;
+  std::vector<int> target_pick;             // the target points of the second direction, when drawn
+  ad::Matrix<float> target_subset;          // ... and their positions
   std::vector<float> squared, squared_mesh;  // distances of the matches (unused)
   geo::PointGrid<float> mesh_grid;
   ad::Matrix<float> target_normals;

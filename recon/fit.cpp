@@ -2,9 +2,11 @@
 
 #include <chrono>
 #include <memory>
+#include <sstream>
 
 #include "common/error.h"
 #include "geometry/icosphere.h"
+#include "geometry/marching_cubes.h"
 #include "geometry/metrics.h"
 #include "geometry/sampling.h"
 #include "geometry/self_intersection.h"
@@ -42,16 +44,34 @@ geo::MatX3d untangle(const geo::Mesh& mesh, FitResult& result) {
 
 }  // namespace
 
-FitTarget make_fit_target(const geo::Mesh& initial, const geo::Mask* /*mask*/, const FitOptions& options, Rng& rng) {
+FitTarget make_fit_target(const geo::Mesh& initial, const geo::Mask* mask, const FitOptions& options, Rng& rng) {
   if (options.target_points < 16) throw InputError("fit: at least 16 target points are needed");
   const geo::CanonicalFrame frame = geo::CanonicalFrame::of(initial.V);
-  const geo::MatX3d canonical_surface = frame.to_canonical(initial.V);
-  const geo::SurfaceSamples samples = geo::sample_surface(canonical_surface, initial.F, options.target_points, rng);
-  const geo::MatX3d normals = geo::sample_normals(canonical_surface, initial.F, samples);
+  const bool staircase = mask && options.data == FitData::mask_staircase;
+  const geo::Mesh staircase_surface = staircase ? geo::marching_cubes(*mask) : geo::Mesh{};
+  const geo::Mesh& surface = staircase ? staircase_surface : initial;
+  if (surface.F.rows() == 0) throw InputError("fit: the mask has no surface");
+  const geo::MatX3d canonical_surface = frame.to_canonical(surface.V);
+  const geo::SurfaceSamples samples = geo::sample_surface(canonical_surface, surface.F, options.target_points, rng);
+  const geo::MatX3d normals = geo::sample_normals(canonical_surface, surface.F, samples);
   FitTarget result{frame, optim::Target(samples.points.cast<float>(), normals.cast<float>())};
   result.target.frame = frame;
   result.target.exclusion = options.exclusion;
   return result;
+}
+
+std::string convergence_csv_header() {
+  return "organ,iteration,total,chamfer,edge,laplacian,normal,laplacian_norm,normal_consistency,dsc\n";
+}
+
+std::string convergence_csv_rows(const std::string& organ, const std::vector<FitLogRow>& log) {
+  std::ostringstream csv;
+  csv.precision(9);
+  for (const FitLogRow& r : log)
+    csv << organ << ',' << r.iteration << ',' << r.total << ',' << r.chamfer << ',' << r.edge << ',' << r.laplacian << ','
+        << r.normal << ',' << r.laplacian_norm << ',' << r.normal_consistency << ','
+        << (r.dsc >= 0 ? std::to_string(r.dsc) : std::string()) << '\n';
+  return csv.str();
 }
 
 FitResult fit_template(const geo::Mesh& initial, const FitOptions& options, const geo::Mask* mask,
@@ -67,7 +87,7 @@ FitResult fit_template(const geo::Mesh& initial, const FitOptions& options, cons
   const optim::Target& target = fit_target.target;
   result.frame = fit_target.frame;
 
-  const int coarse_levels = start ? 0 : std::min(options.coarse_levels, options.template_level);
+  const int coarse_levels = start && !options.coarse_from_start ? 0 : std::min(options.coarse_levels, options.template_level);
   const int first_level = options.template_level - coarse_levels;
   const geo::IcosphereHierarchy hierarchy = geo::icosphere_hierarchy(options.template_level);
   const geo::Mesh& sphere = hierarchy.levels[static_cast<std::size_t>(options.template_level)];
@@ -75,15 +95,18 @@ FitResult fit_template(const geo::Mesh& initial, const FitOptions& options, cons
     throw InputError("fit: the start positions do not match the template");
   const geo::MatX3d& first_sphere = hierarchy.levels[static_cast<std::size_t>(first_level)].V;
   ad::Matrix<float> positions =
-      (start ? *start
+      (start ? geo::MatX3d(start->topRows(first_sphere.rows()))
              : options.start_shape == FitStart::ellipsoid ? ellipsoid_start(first_sphere, target.points.cast<double>())
                                                           : first_sphere)
           .cast<float>();
 
   auto value = [](const ad::Tensor<float>& t) { return t.valid() ? static_cast<double>(t.item()) : 0.0; };
   auto snapshot = [&](int iteration, const optim::ObjectiveTerms& terms) {
-    return FitLogRow{iteration, value(terms.total), value(terms.chamfer), value(terms.edge), value(terms.laplacian),
-                     value(terms.normal), -1};
+    FitLogRow row{iteration, value(terms.total), value(terms.chamfer), value(terms.edge), value(terms.laplacian),
+                  value(terms.normal), -1};
+    row.laplacian_norm = value(terms.laplacian_norm);
+    row.normal_consistency = value(terms.normal_consistency);
+    return row;
   };
   auto world_mesh = [&](const ad::Matrix<float>& C, const geo::MatX3i& F) {
     return geo::Mesh{result.frame.to_world(C.cast<double>()), F};

@@ -25,30 +25,58 @@ enum class Optimizer { adam, sgd_momentum };
 //              covariance of the target points: exact for an ellipsoidal organ)
 enum class FitStart { sphere, ellipsoid };
 
-// The fit's objective: the paper's terms and weights except the Laplacian weight, raised from
-// 0.1 to 2 (fewer folds, higher native DSC; measured in docs/fit.md). The paper's objective stays
-// selectable (weights.laplacian = 0.1, `pelvimesh fit --laplacian-weight 0.1`).
+// The fit's objective (docs/fidelity.md): chamfer + 1.0 edge (eq. 4) + 0.1 unsquared uniform
+// Laplacian (PyTorch3D's) + 0.01 normal consistency between neighbouring faces. The paper's
+// normal term (alignment with the normal of the nearest target point) is off: on a staircase
+// target it copies the terraces' normals into the surface. The paper's objective stays
+// selectable (paper_objective(), `pelvimesh fit --objective paper`).
 inline optim::ObjectiveOptions default_fit_objective() {
+  optim::ObjectiveOptions o;
+  o.weights.laplacian = 0.0;
+  o.weights.laplacian_norm = 0.1;
+  o.weights.normal = 0.0;
+  o.weights.normal_consistency = 0.01;
+  return o;
+}
+
+// The paper's objective (eq. 3-7): chamfer + 1.0 edge + 0.1 Laplacian + 0.01 normal.
+inline optim::ObjectiveOptions paper_objective() { return optim::ObjectiveOptions{}; }
+
+// The objective of the previous default fit (session 4): the paper's, Laplacian weight 2, fitted
+// to the slice interpolation (FitData::initial_surface); kept for comparisons.
+inline optim::ObjectiveOptions interpolation_fit_objective() {
   optim::ObjectiveOptions o;
   o.weights.laplacian = 2.0;
   return o;
 }
 
-// The initial surface the template is fitted to: the shape-based slice interpolation of the mask
-// rather than its plain marching cubes, whose staircase the chamfer term otherwise reproduces
-// (closer to the true surfaces; docs/fit.md). Plain marching cubes stays selectable.
+// The initial surface the template starts from and whose frame it is fitted in: the shape-based
+// slice interpolation of the mask (handles removed). Plain marching cubes stays selectable.
 inline constexpr SurfaceMethod default_fit_target = SurfaceMethod::slice_interpolation;
+
+// What the chamfer term's target points are sampled on (make_fit_target):
+//   mask_staircase   the marching-cubes surface of the cleaned mask itself, handles kept: it passes
+//                    through every slice's contour, and its 5 mm terraces lie symmetrically about
+//                    a smooth organ, so a smooth template fitted to it averages them out; where the
+//                    mask has a handle the genus-0 template decides locally (a small web over a
+//                    narrow tunnel) instead of a closing that fills a whole cleft
+//   initial_surface  the initial surface (slice interpolation or marching cubes, handles removed):
+//                    biased inwards between slices (chords) and at the ends (flat caps)
+// Without a mask, the initial surface is used.
+enum class FitData { mask_staircase, initial_surface };
 
 struct FitOptions {
   int iterations = 1000;
   int template_level = 4;      // icosphere level: 2562 vertices at 4
-  int target_points = 5000;    // sampled once on the initial surface
+  int target_points = 20000;   // sampled once on the target surface (FitData)
+  FitData data = FitData::mask_staircase;
   optim::ObjectiveOptions objective = default_fit_objective();
   Optimizer optimizer = Optimizer::adam;
   double learning_rate = 0.01;  // Adam; the PyTorch3D recipe uses SGD lr 1.0 momentum 0.9
   // The fine level's rate decays (cosine, optim::CosineSchedule) from learning_rate to
-  // learning_rate x this over its iterations; 1: constant (the cold fit's default).
-  double final_lr_factor = 1.0;
+  // learning_rate x this over its iterations; 1: constant (the paper). 0.1: closer to the truth
+  // on 17 of 18 organ placements, never more than 0.001 mm farther (docs/fidelity.md).
+  double final_lr_factor = 0.1;
   double momentum = 0.9;        // SGD only
   std::uint64_t seed = 0;
   int log_every = 0;            // > 0: record the terms (and DSC vs the mask) every k iterations
@@ -63,6 +91,11 @@ struct FitOptions {
   // (docs/fit.md).
   FitStart start_shape = FitStart::ellipsoid;
   int coarse_levels = 2;
+  // With a start (hot start): false, the start is refined at the template's level alone; true,
+  // the coarse levels run too, from the start's vertices of the first level (the icosphere keeps
+  // a coarse level's vertices first), as a cold fit would from its ellipsoid (a start far from
+  // the data: recon/reconstruct.h, extended schedule).
+  bool coarse_from_start = false;
   // Self-intersections: at the end (and every `untangle_every` iterations when > 0) intersecting
   // face pairs are looked for and smoothed away locally (geo::untangle). Checking only at the end
   // is the default: periodic untangling let folds recur (docs/fit.md).
@@ -83,7 +116,14 @@ struct FitLogRow {
   int iteration = 0;
   double total = 0, chamfer = 0, edge = 0, laplacian = 0, normal = 0;
   double dsc = -1;  // native DSC vs the mask at this iteration, -1 when not computed
+  double laplacian_norm = 0, normal_consistency = 0;
 };
+
+// The convergence log as CSV (pelvimesh fit and reconstruct --log): a header, then one row per
+// logged iteration of each named organ: the total, every term (0 when off) and the DSC vs the mask
+// (empty when not computed).
+std::string convergence_csv_header();
+std::string convergence_csv_rows(const std::string& organ, const std::vector<FitLogRow>& log);
 
 struct FitResult {
   geo::Mesh mesh;              // world mm, outward
@@ -119,7 +159,7 @@ using FitProgress = std::function<void(int, double)>;
 // initial  the organ's initial surface in world mm (marching cubes or interpolated)
 // mask     the mask it came from, for DSC logging (may be nullptr)
 // start    optional canonical start positions for the template (hot start), #V x 3; it replaces
-//          start_shape and coarse_levels
+//          start_shape, and coarse_levels unless coarse_from_start
 // The final objective terms (final_terms) are those of the output positions (after untangling
 // and polishing).
 FitResult fit_template(const geo::Mesh& initial, const FitOptions& options, const geo::Mask* mask = nullptr,

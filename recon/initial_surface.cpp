@@ -1,6 +1,9 @@
 #include "recon/initial_surface.h"
 
+#include <limits>
+
 #include "common/error.h"
+#include "geometry/distance_transform.h"
 #include "geometry/labels.h"
 #include "geometry/marching_cubes.h"
 #include "geometry/mesh_checks.h"
@@ -26,6 +29,48 @@ bool touches_border(const geo::Mask& m) {
   for (int a = 0; a < 3; ++a)
     if (box.begin[a] == 0 || box.end[a] == m.dims[a]) return true;
   return false;
+}
+
+struct Kept {
+  geo::Mask mask;
+  int count = 0;  // components kept
+};
+
+// The largest component and every other one whose nearest voxel centre lies within `gap_mm` of a
+// kept one (repeatedly, so a chain of pieces is kept): a thin part that thick slices cut off from
+// the rest of the organ is still the organ. Farther components are dropped. gap_mm < 0: the
+// largest alone.
+Kept keep_near_components(const geo::Components& parts, double gap_mm) {
+  Kept kept;
+  kept.mask = geo::Mask(parts.labels.dims, parts.labels.voxel_to_world, 0);
+  if (parts.count() == 0) return kept;
+  int largest = 0;
+  for (int c = 1; c < parts.count(); ++c)
+    if (parts.sizes[static_cast<std::size_t>(c)] > parts.sizes[static_cast<std::size_t>(largest)]) largest = c;
+  std::vector<char> taken(static_cast<std::size_t>(parts.count()), 0);
+  auto take = [&](int c) {
+    taken[static_cast<std::size_t>(c)] = 1;
+    kept.count += 1;
+    for (std::size_t v = 0; v < kept.mask.data.size(); ++v)
+      if (parts.labels.data[v] == c + 1) kept.mask.data[v] = 1;
+  };
+  take(largest);
+  for (bool grew = gap_mm >= 0.0; grew;) {
+    grew = false;
+    const geo::ScalarField distance = geo::distance_transform(kept.mask);
+    std::vector<float> nearest(static_cast<std::size_t>(parts.count()), std::numeric_limits<float>::infinity());
+    for (std::size_t v = 0; v < kept.mask.data.size(); ++v) {
+      const int c = parts.labels.data[v] - 1;
+      if (c >= 0 && !taken[static_cast<std::size_t>(c)])
+        nearest[static_cast<std::size_t>(c)] = std::min(nearest[static_cast<std::size_t>(c)], distance.data[v]);
+    }
+    for (int c = 0; c < parts.count(); ++c)
+      if (!taken[static_cast<std::size_t>(c)] && nearest[static_cast<std::size_t>(c)] <= gap_mm) {
+        take(c);
+        grew = true;
+      }
+  }
+  return kept;
 }
 
 // Marching cubes on the mask or on its slice interpolation; inner shells (a background pocket
@@ -75,18 +120,25 @@ InitialSurface initial_surface(const geo::Mask& input, const std::string& source
   out.touches_border = touches_border(input);
   // Work on the organ's bounding box plus a margin for the surface and the interpolation; world
   // coordinates are unchanged.
-  geo::KeepLargestResult largest =
-      geo::keep_largest_component(geo::crop_to_bounding_box(input, 5).mask, geo::Connectivity::six);
-  out.components = largest.report.num_components;
-  out.voxels_removed = largest.report.voxels_removed;
-  if (out.components > 1) {
-    if (options.strict)
-      throw FileError(source, "the mask has " + std::to_string(out.components) +
-                                  " separate components (--strict refuses to drop any)");
-    out.warnings.push_back("kept the largest of " + std::to_string(out.components) + " components (" +
-                           std::to_string(out.voxels_removed) + " voxels dropped)");
-  }
-  geo::FillResult filled = geo::fill_cavities(largest.mask, geo::Connectivity::six);
+  const geo::Mask cropped = geo::crop_to_bounding_box(input, 5).mask;
+  const geo::Components parts = geo::connected_components(cropped, geo::Connectivity::six);
+  out.components = parts.count();
+  if (out.components > 1 && options.strict)
+    throw FileError(source, "the mask has " + std::to_string(out.components) +
+                                " separate components (--strict refuses to drop any)");
+  const double gap = options.bridge_gap_mm == 0.0 ? 1.5 * input.spacing().maxCoeff() : options.bridge_gap_mm;
+  const Kept kept = keep_near_components(parts, gap);
+  out.components_bridged = kept.count - 1;
+  out.voxels_removed = geo::count_foreground(cropped) - geo::count_foreground(kept.mask);
+  if (out.components_bridged > 0)
+    out.warnings.push_back("kept " + std::to_string(out.components_bridged) + " part(s) within " +
+                           std::to_string(gap).substr(0, 4) + " mm of the largest component (the organ is one piece; " +
+                           "the fit bridges the gaps)");
+  if (kept.count < out.components)
+    out.warnings.push_back("dropped " + std::to_string(out.components - kept.count) + " of " +
+                           std::to_string(out.components) + " components (" + std::to_string(out.voxels_removed) +
+                           " voxels) farther from the organ");
+  geo::FillResult filled = geo::fill_cavities(kept.mask, geo::Connectivity::six);
   out.cavities_filled = filled.report.num_cavities;
   out.voxels_filled = filled.report.voxels_filled;
   if (out.cavities_filled > 0)
@@ -117,8 +169,8 @@ InitialSurface initial_surface(const geo::Mask& input, const std::string& source
     std::int64_t best_change = -1;
     for (const Candidate& c : candidates) {
       geo::Mask repaired = c.opening ? geo::open_mask(out.mask, c.element) : geo::close_mask(out.mask, c.element);
-      // An opening that cuts the organ in pieces would drop anatomy: not a repair.
-      if (c.opening && geo::connected_components(repaired, geo::Connectivity::six).count() != 1) continue;
+      // An opening that cuts the organ in more pieces would drop anatomy: not a repair.
+      if (c.opening && geo::connected_components(repaired, geo::Connectivity::six).count() > kept.count) continue;
       const std::int64_t change = std::abs(geo::count_foreground(repaired) - base);
       if (genus == 0 && change >= best_change) continue;
       geo::Mesh candidate = extract(repaired, source, options);

@@ -4,7 +4,9 @@
 //
 // Cleaning, each step reported:
 //   * several 6-connected components (marching cubes joins voxels through faces only): the
-//     largest is kept, or InputError under `strict`;
+//     largest is kept with every part within `bridge_gap_mm` of it (a thin part that thick slices
+//     cut off: the organ is one piece, and the fit's template bridges the gap; the initial
+//     surface itself is the largest part's), the others are dropped; InputError under `strict`;
 //   * enclosed cavities: filled (the surface would otherwise have inner shells);
 //   * a mask touching the image border: a warning (the organ is probably cut by the field of view);
 //   * handles (genus > 0: thin bridges or tunnels): the mask is opened or closed with the smallest
@@ -29,6 +31,7 @@ struct InitialSurfaceOptions {
   SurfaceMethod method = SurfaceMethod::marching_cubes;
   int interpolation_factor = 0;  // new slices per thick slice; 0: about isotropic
   bool strict = false;           // fail instead of keeping the largest of several components
+  double bridge_gap_mm = 0.0;    // parts kept within this distance (voxel centres); 0: 1.5 x the largest spacing, < 0: none
   bool remove_handles = true;    // open or close the mask (balls of 1..3 voxels) until genus 0
   int min_voxels = 8;
   double max_voxels = default_max_voxels;  // of the slice interpolation's field (LimitError beyond)
@@ -38,6 +41,7 @@ struct InitialSurface {
   geo::Mask mask;  // the cleaned mask, cropped to the organ's bounding box + 5 voxels (same world grid)
   geo::Mesh mesh;  // closed surface in world mm (outward)
   int components = 0;                 // 6-connected components before cleaning
+  int components_bridged = 0;         // parts kept besides the largest (within bridge_gap_mm)
   std::int64_t voxels_removed = 0;    // in the components that were dropped
   int cavities_filled = 0;
   std::int64_t voxels_filled = 0;

@@ -165,7 +165,11 @@ Reconstruction reconstruct(const geo::LabelMap& labels, const std::vector<OrganR
     OrganReconstruction& o = out.organs[static_cast<std::size_t>(i)];
     auto t0 = Clock::now();
     FitOptions fit = options.refine;
-    if (o.schedule == RefineSchedule::extended) fit.iterations = options.extended_iterations;
+    if (o.schedule == RefineSchedule::extended) {
+      fit.iterations = options.extended_iterations;
+      fit.coarse_from_start = options.extended_coarse_levels > 0;
+      fit.coarse_levels = options.extended_coarse_levels;
+    }
     fit.seed = options.seed;
     fit.template_level = model.template_level;
     fit.exclusion = exclusion[static_cast<std::size_t>(i)];

@@ -64,6 +64,9 @@ struct ReconstructOptions {
   // exactly, e.g. when the user asked for a number of iterations).
   double far_start_voxels = 1.0;
   int extended_iterations = FitOptions{}.iterations;
+  // ... and, when > 0, through this many coarser template levels first, from the start's coarse
+  // vertices (FitOptions::coarse_from_start), as the cold fit does from its ellipsoid.
+  int extended_coarse_levels = FitOptions{}.coarse_levels;
 };
 
 struct OrganReconstruction {

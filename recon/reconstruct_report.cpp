@@ -78,14 +78,9 @@ Json reconstruction_json(const Reconstruction& r, const TrainedModel& model, con
 }
 
 std::string convergence_csv(const Reconstruction& r) {
-  std::ostringstream csv;
-  csv.precision(9);
-  csv << "organ,iteration,total,chamfer,edge,laplacian,normal,dsc\n";
-  for (const auto& o : r.organs)
-    for (const auto& row : o.fit.log)
-      csv << o.name << ',' << row.iteration << ',' << row.total << ',' << row.chamfer << ',' << row.edge << ','
-          << row.laplacian << ',' << row.normal << ',' << (row.dsc >= 0 ? std::to_string(row.dsc) : std::string()) << '\n';
-  return csv.str();
+  std::string csv = convergence_csv_header();
+  for (const auto& o : r.organs) csv += convergence_csv_rows(o.name, o.fit.log);
+  return csv;
 }
 
 std::vector<std::string> reconstruction_warnings(const Reconstruction& r) {

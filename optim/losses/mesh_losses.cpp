@@ -127,20 +127,23 @@ Tensor<T> face_normals(const Tensor<T>& V, const MeshStructure& s) {
   });
 }
 
-// L = 1/|P| sum_i |P_i - Q_m(i)|^2 + 1/|Q| sum_j |Q_j - P_m'(j)|^2; with r = P_i - Q_m(i):
+// L = 1/|P| sum_i |P_i - Q_m(i)|^2 + 1/|R| sum_j |R_j - P_m'(j)|^2; with r = P_i - Q_m(i):
 // gP_i += 2 g r / |P|, gQ_m(i) -= 2 g r / |P| (and symmetrically for the second sum).
 template <class T>
-Tensor<T> chamfer_loss(const Tensor<T>& P, const Tensor<T>& Q, ad::IndexSpan p_to_q, ad::IndexSpan q_to_p) {
-  if (P.rows() == 0 || Q.rows() == 0) ad::throw_shape_error("chamfer_loss", "empty point set");
-  if (P.cols() != 3 || Q.cols() != 3) ad::throw_shape_error("chamfer_loss", "expected #x3 point sets, got " + P.shape() + " and " + Q.shape());
-  if (static_cast<Index>(p_to_q.size()) != P.rows() || static_cast<Index>(q_to_p.size()) != Q.rows())
+Tensor<T> chamfer_loss(const Tensor<T>& P, const Tensor<T>& Q, const Tensor<T>& R, ad::IndexSpan p_to_q,
+                       ad::IndexSpan r_to_p) {
+  if (P.rows() == 0 || Q.rows() == 0 || R.rows() == 0) ad::throw_shape_error("chamfer_loss", "empty point set");
+  if (P.cols() != 3 || Q.cols() != 3 || R.cols() != 3)
+    ad::throw_shape_error("chamfer_loss", "expected #x3 point sets, got " + P.shape() + ", " + Q.shape() + " and " + R.shape());
+  if (static_cast<Index>(p_to_q.size()) != P.rows() || static_cast<Index>(r_to_p.size()) != R.rows())
     ad::throw_shape_error("chamfer_loss", "one match per point is required");
   check_indices("chamfer_loss", p_to_q, Q.rows());
-  check_indices("chamfer_loss", q_to_p, P.rows());
+  check_indices("chamfer_loss", r_to_p, P.rows());
   Tape<T>& t = P.tape();
-  Node<T>& n = t.push("chamfer_loss", {P, Q}, 1, 1);
+  Node<T>& n = t.push("chamfer_loss", {P, Q, R}, 1, 1);
   const Matrix<T>& A = t.value(P);
   const Matrix<T>& B = t.value(Q);
+  const Matrix<T>& C = t.value(R);
   // One direction's mean squared distance, accumulated in double in index order.
   auto mean_squared = [](const Matrix<T>& from, const Matrix<T>& to, ad::IndexSpan match) {
     double total = 0;
@@ -148,14 +151,16 @@ Tensor<T> chamfer_loss(const Tensor<T>& P, const Tensor<T>& Q, ad::IndexSpan p_t
       total += static_cast<double>((row3(from, i) - row3(to, match[static_cast<std::size_t>(i)])).squaredNorm());
     return total / static_cast<double>(from.rows());
   };
-  n.value(0, 0) = static_cast<T>(mean_squared(A, B, p_to_q) + mean_squared(B, A, q_to_p));
+  n.value(0, 0) = static_cast<T>(mean_squared(A, B, p_to_q) + mean_squared(C, A, r_to_p));
   t.store_ints(n, 0, p_to_q);
-  t.store_ints(n, 1, q_to_p);
+  t.store_ints(n, 1, r_to_p);
   return t.record(n, [](Tape<T>& t, const Node<T>& n) {
     const Matrix<T>& A = t.value(n.in[0]);
     const Matrix<T>& B = t.value(n.in[1]);
+    const Matrix<T>& C = t.value(n.in[2]);
     Matrix<T>* gA = t.grad_if(n.in[0]);
     Matrix<T>* gB = t.grad_if(n.in[1]);
+    Matrix<T>* gC = t.grad_if(n.in[2]);
     auto direction = [&](const Matrix<T>& from, const Matrix<T>& to, ad::IndexSpan match, Matrix<T>* g_from,
                          Matrix<T>* g_to) {
       const T scale = 2 * n.grad(0, 0) / static_cast<T>(from.rows());
@@ -167,8 +172,13 @@ Tensor<T> chamfer_loss(const Tensor<T>& P, const Tensor<T>& Q, ad::IndexSpan p_t
       }
     };
     direction(A, B, t.ints(n, 0), gA, gB);
-    direction(B, A, t.ints(n, 1), gB, gA);
+    direction(C, A, t.ints(n, 1), gC, gA);
   });
+}
+
+template <class T>
+Tensor<T> chamfer_loss(const Tensor<T>& P, const Tensor<T>& Q, ad::IndexSpan p_to_q, ad::IndexSpan q_to_p) {
+  return chamfer_loss(P, Q, Q, p_to_q, q_to_p);
 }
 
 namespace {
@@ -397,6 +407,8 @@ Tensor<T> normal_consistency_loss(const Tensor<T>& V, const MeshStructure& s) {
   template Tensor<T> surface_points(const Tensor<T>&, const MeshStructure&, ad::IndexSpan, const Matrix<T>&); \
   template Tensor<T> face_normals(const Tensor<T>&, const MeshStructure&);                                \
   template Tensor<T> chamfer_loss(const Tensor<T>&, const Tensor<T>&, ad::IndexSpan, ad::IndexSpan);      \
+  template Tensor<T> chamfer_loss(const Tensor<T>&, const Tensor<T>&, const Tensor<T>&, ad::IndexSpan,     \
+                                  ad::IndexSpan);                                                          \
   template Tensor<T> edge_loss(const Tensor<T>&, const MeshStructure&);                                   \
   template Tensor<T> laplacian_loss(const Tensor<T>&, const MeshStructure&);                              \
   template Tensor<T> edge_length_loss(const Tensor<T>&, const MeshStructure&);                            \

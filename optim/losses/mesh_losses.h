@@ -35,6 +35,11 @@ ad::Tensor<T> face_normals(const ad::Tensor<T>& V, const MeshStructure& structur
 template <class T>
 ad::Tensor<T> chamfer_loss(const ad::Tensor<T>& P, const ad::Tensor<T>& Q, ad::IndexSpan p_to_q,
                            ad::IndexSpan q_to_p);
+// The same with another point set in the second direction (e.g. a random subset of Q):
+// mean_p |p - Q[p_to_q[p]]|^2 + mean_r |r - P[r_to_p[r]]|^2 over the rows r of R.
+template <class T>
+ad::Tensor<T> chamfer_loss(const ad::Tensor<T>& P, const ad::Tensor<T>& Q, const ad::Tensor<T>& R,
+                           ad::IndexSpan p_to_q, ad::IndexSpan r_to_p);
 
 // Edge-length regulariser (eq. 4): mean over edges of (|e| - mean |e|)^2.
 template <class T>

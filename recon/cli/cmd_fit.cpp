@@ -25,15 +25,25 @@ namespace pm::cli {
 
 namespace {
 
+// "chamfer + 1 edge + 0.1 Laplacian ..." for the terms with a weight.
+std::string objective_text(const optim::ObjectiveWeights& w) {
+  std::string text = "chamfer";
+  auto term = [&](double weight, const char* name) {
+    if (weight != 0) text += " + " + number_text(weight) + " " + name;
+  };
+  term(w.edge, "edge");
+  term(w.laplacian, "Laplacian");
+  term(w.laplacian_norm, "|Laplacian|");
+  term(w.normal, "normal");
+  term(w.normal_consistency, "normal consistency");
+  term(w.edge_length, "edge length^2");
+  return text;
+}
+
 std::string convergence_csv(const std::vector<std::pair<std::string, recon::FitResult>>& fits) {
-  std::ostringstream csv;
-  csv.precision(9);
-  csv << "organ,iteration,total,chamfer,edge,laplacian,normal,dsc\n";
-  for (const auto& [name, fit] : fits)
-    for (const auto& r : fit.log)
-      csv << name << ',' << r.iteration << ',' << r.total << ',' << r.chamfer << ',' << r.edge << ',' << r.laplacian
-          << ',' << r.normal << ',' << (r.dsc >= 0 ? std::to_string(r.dsc) : std::string()) << '\n';
-  return csv.str();
+  std::string csv = recon::convergence_csv_header();
+  for (const auto& [name, fit] : fits) csv += recon::convergence_csv_rows(name, fit.log);
+  return csv;
 }
 
 }  // namespace
@@ -49,17 +59,17 @@ int run_fit(int argc, char** argv) {
     std::string target_surface = recon::default_fit_target == recon::SurfaceMethod::slice_interpolation ? "interpolated" : "mc";
     int threads = 0, log_every = 10;
     Limits limits;
-    bool strict = false, force = false, no_untangle = false;
+    bool strict = false, force = false, no_untangle = false, paper_objective = false;
+    std::string data_source = options.data == recon::FitData::mask_staircase ? "mask" : "surface";
     optim::ObjectiveWeights& weights = options.objective.weights;
     const optim::ObjectiveWeights paper;  // the paper's weights (optim/objective.h)
     ArgParser args("fit",
                    "Cold-start reconstruction: deforms an icosphere template (stretched along the organ's principal\n"
-                   "axes, coarse levels first) onto each organ's initial surface (the shape-based slice\n"
-                   "interpolation of the cleaned mask, or its marching cubes) by minimising\n"
-                   "    chamfer + " + number_text(weights.edge) + " edge + " + number_text(weights.laplacian) +
-                       " Laplacian + " + number_text(weights.normal) + " normal\n"
-                       "in the canonical frame, then maps it back to world mm; folds are untangled and the surface\n"
-                       "polished (docs/fit.md).");
+                   "axes, coarse levels first, in the frame of the organ's initial surface) onto points sampled on\n"
+                   "the cleaned mask's own voxel surface (or on the initial surface: --data) by minimising\n"
+                   "    " + objective_text(weights) + "\n"
+                   "then maps it back to world mm; folds are untangled and the surface polished (docs/fit.md,\n"
+                   "docs/fidelity.md). --paper-objective: the paper's terms and weights (eq. 3-7).");
     args.positional("MASK", "label map (.nii / .nii.gz)", &inputs);
     args.option("label", 0, "N[,M...]", "one organ made of these labels", &label);
     args.option("labels", 0, "NAME=N,...", "several organs, e.g. bladder=1,uterus=2,rectum=3", &labels);
@@ -76,8 +86,15 @@ int run_fit(int argc, char** argv) {
                 Range::at_least(0));
     args.option("normal-weight", 0, "W", "weight of the normal term (gamma; the paper: " + number_text(paper.normal) + ")",
                 &weights.normal, Range::at_least(0));
-    args.option("consistency-weight", 0, "W", "weight of the normal-consistency regulariser", &weights.normal_consistency,
-                Range::at_least(0));
+    args.option("consistency-weight", 0, "W", "weight of the normal consistency between neighbouring faces",
+                &weights.normal_consistency, Range::at_least(0));
+    args.option("laplacian-norm-weight", 0, "W", "weight of the unsquared uniform Laplacian (PyTorch3D's)",
+                &weights.laplacian_norm, Range::at_least(0));
+    args.flag("paper-objective", "the paper's objective: its terms and weights (the options above are ignored), fitted "
+              "to the marching-cubes surface's points", &paper_objective);
+    args.option("data", 0, "SOURCE", "what the target points are sampled on: mask (the cleaned mask's voxel surface) or "
+                "surface (the initial surface, --target)", &data_source);
+    args.option("target-points", 0, "N", "points sampled on the target", &options.target_points, Range::at_least(16));
     args.option("start", 0, "SHAPE", "sphere, or ellipsoid (the template stretched along the organ's principal axes)",
                 &start_shape);
     args.option("coarse-levels", 0, "N", "fit N coarser icosphere levels first (coarse-to-fine)", &options.coarse_levels,
@@ -110,6 +127,14 @@ int run_fit(int argc, char** argv) {
     else if (start_shape == "ellipsoid") options.start_shape = recon::FitStart::ellipsoid;
     else throw UsageError("--start: expected sphere or ellipsoid, got '" + start_shape + "'");
     options.untangle = !no_untangle;
+    if (data_source == "mask") options.data = recon::FitData::mask_staircase;
+    else if (data_source == "surface") options.data = recon::FitData::initial_surface;
+    else throw UsageError("--data: expected mask or surface, got '" + data_source + "'");
+    if (paper_objective) {
+      options.objective = recon::paper_objective();
+      options.data = recon::FitData::initial_surface;
+      target_surface = "mc";
+    }
     recon::InitialSurfaceOptions surface_options;
     if (target_surface == "interpolated") surface_options.method = recon::SurfaceMethod::slice_interpolation;
     else if (target_surface == "mc") surface_options.method = recon::SurfaceMethod::marching_cubes;

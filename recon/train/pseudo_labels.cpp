@@ -23,8 +23,14 @@ void hash_fit_options(Hash64& h, const FitOptions& o) {
   h.add(o.template_level);
   h.add(o.target_points);
   const optim::ObjectiveWeights& w = o.objective.weights;
-  for (double x : {w.chamfer, w.edge, w.laplacian, w.normal, w.normal_consistency}) h.add(x);
+  for (double x : {w.chamfer, w.edge, w.laplacian, w.normal, w.normal_consistency, w.edge_length, w.laplacian_norm,
+                   w.exclusion})
+    h.add(x);
   h.add(o.objective.mesh_samples);
+  h.add(o.objective.target_samples);
+  h.add(static_cast<int>(o.data));
+  h.add(o.final_lr_factor);
+  h.add(static_cast<int>(o.coarse_from_start));
   h.add(static_cast<int>(o.optimizer));
   h.add(o.learning_rate);
   h.add(o.momentum);
@@ -43,6 +49,7 @@ void hash_surface_options(Hash64& h, const InitialSurfaceOptions& o) {
   h.add(static_cast<int>(o.strict));
   h.add(static_cast<int>(o.remove_handles));
   h.add(o.min_voxels);
+  h.add(o.bridge_gap_mm);
 }
 
 Json terms_json(const FitLogRow& r) {

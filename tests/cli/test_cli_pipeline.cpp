@@ -124,6 +124,8 @@ TEST_CASE("fit: usage errors, and a short run whose JSON summary and convergence
   const std::string mask = pm::test::phantom_files().labels;
   CHECK(run_cli("fit " + mask + " --label 2").exit_code == 2);  // no output given
   CHECK(run_cli("fit " + mask + " --label 2 --labels a=2 -o x.stl").exit_code == 2);
+  CHECK(run_cli("fit " + mask + " --label 2 --data voxels -o " + (dir / "x.stl")).exit_code == 2);
+  CHECK_FALSE(fs::exists(dir / "x.stl"));
   auto r = run_cli("fit " + mask + " --label 2 --iterations 60 --template-level 3 -o " + (dir / "fit.stl") + " --log " +
                    (dir / "log.csv") + " --log-every 20 --json " + (dir / "fit.json"));
   REQUIRE(r.exit_code == 0);
@@ -149,18 +151,21 @@ TEST_CASE("fit: usage errors, and a short run whose JSON summary and convergence
   // The log: header, a row every 20 iterations, then the output's row (iteration 60).
   const auto rows = read_csv(dir / "log.csv");
   REQUIRE(rows.size() == 5);
-  CHECK(rows[0] == std::vector<std::string>{"organ", "iteration", "total", "chamfer", "edge", "laplacian", "normal", "dsc"});
+  CHECK(rows[0] == std::vector<std::string>{"organ", "iteration", "total", "chamfer", "edge", "laplacian", "normal",
+                                            "laplacian_norm", "normal_consistency", "dsc"});
   const pm::optim::ObjectiveWeights w = pm::recon::default_fit_objective().weights;
-  REQUIRE(w.normal_consistency == 0.0);  // the log has no column for it
+  REQUIRE(w.edge_length == 0.0);  // the log has no column for it
   for (std::size_t k = 1; k < rows.size(); ++k) {
     CAPTURE(k);
-    REQUIRE(rows[k].size() == 8);
+    REQUIRE(rows[k].size() == 10);
     CHECK(rows[k][0] == "label2");
     CHECK(std::stoi(rows[k][1]) == 20 * static_cast<int>(k - 1));
     const double total = std::stod(rows[k][2]), chamfer = std::stod(rows[k][3]), edge = std::stod(rows[k][4]),
-                 laplacian = std::stod(rows[k][5]), normal = std::stod(rows[k][6]), dsc = std::stod(rows[k][7]);
+                 laplacian = std::stod(rows[k][5]), normal = std::stod(rows[k][6]), laplacian_norm = std::stod(rows[k][7]),
+                 consistency = std::stod(rows[k][8]), dsc = std::stod(rows[k][9]);
     // The total is the weighted sum of the logged terms (the weights of the default objective).
-    CHECK(total == doctest::Approx(w.chamfer * chamfer + w.edge * edge + w.laplacian * laplacian + w.normal * normal)
+    CHECK(total == doctest::Approx(w.chamfer * chamfer + w.edge * edge + w.laplacian * laplacian + w.normal * normal +
+                                   w.laplacian_norm * laplacian_norm + w.normal_consistency * consistency)
                        .epsilon(1e-5));
     CHECK(dsc > 0.0);
     CHECK(dsc <= 1.0);
@@ -169,7 +174,18 @@ TEST_CASE("fit: usage errors, and a short run whose JSON summary and convergence
   const auto& last = rows.back();
   CHECK(std::stod(last[2]) == doctest::Approx(organ.at("final_loss").as_number()).epsilon(1e-6));
   CHECK(std::stod(last[3]) == doctest::Approx(organ.at("final_chamfer").as_number()).epsilon(1e-6));
-  CHECK(std::stod(last[7]) == doctest::Approx(organ.at("native_dsc").as_number()).epsilon(1e-5));
+  CHECK(std::stod(last[9]) == doctest::Approx(organ.at("native_dsc").as_number()).epsilon(1e-5));
   CHECK(std::stod(last[2]) < std::stod(rows[1][2]));
-  CHECK(std::stod(last[7]) > std::stod(rows[1][7]));
+  CHECK(std::stod(last[9]) > std::stod(rows[1][9]));
+
+  // The paper's objective stays selectable: its terms are the ones logged.
+  auto paper = run_cli("fit " + mask + " --label 2 --iterations 20 --template-level 3 --paper-objective -o " +
+                       (dir / "paper.stl") + " --log " + (dir / "paper.csv") + " --log-every 10");
+  REQUIRE(paper.exit_code == 0);
+  const auto paper_rows = read_csv(dir / "paper.csv");
+  REQUIRE(paper_rows.size() >= 2);
+  CHECK(std::stod(paper_rows[1][5]) > 0);    // Laplacian
+  CHECK(std::stod(paper_rows[1][6]) > 0);    // normal
+  CHECK(std::stod(paper_rows[1][7]) == 0);   // |Laplacian| off
+  CHECK(std::stod(paper_rows[1][8]) == 0);   // normal consistency off
 }

@@ -162,6 +162,19 @@ TEST_CASE("surface points and chamfer: values against loops, gradients through t
     return optim::chamfer_loss(optim::surface_points(in[0], s, face, bary), in[1], p_to_q, q_to_p);
   }, {o.V, Q});
   CHECK_THROWS_AS(optim::chamfer_loss(tape.constant(Md(0, 3)), tape.constant(Q), {}, q_to_p), ad::ShapeError);
+
+  // Another point set R in the second direction (a subset drawn from Q, as the objective does).
+  const Md R = random_matrix(3, 3, rng);
+  const std::vector<int> r_to_p = {2, 0, 4};
+  double expected_r = 0;
+  for (int i = 0; i < 5; ++i) expected_r += (P.row(i) - Q.row(p_to_q[i])).squaredNorm() / 5;
+  for (int j = 0; j < 3; ++j) expected_r += (R.row(j) - P.row(r_to_p[j])).squaredNorm() / 3;
+  CHECK(optim::chamfer_loss(tape.constant(P), tape.constant(Q), tape.constant(R), p_to_q, r_to_p).item() ==
+        doctest::Approx(expected_r).epsilon(1e-13));
+  CHECK_GRADIENT([&](ad::Tape<double>&, const std::vector<TensorD>& in) {
+    return optim::chamfer_loss(optim::surface_points(in[0], s, face, bary), in[1], in[2], p_to_q, r_to_p);
+  }, {o.V, Q, R});
+  CHECK_THROWS_AS(optim::chamfer_loss(tape.constant(P), tape.constant(Q), tape.constant(R), p_to_q, q_to_p), ad::ShapeError);
 }
 
 TEST_CASE("the chamfer loss with exact nearest neighbours equals the CD metric on the same point sets") {

@@ -251,3 +251,34 @@ TEST_CASE("objective: vertices that are not tape leaves (a network's output) giv
   CHECK(same_bytes(leaf, inner));
   CHECK(leaf.grad.norm() > 0);
 }
+
+TEST_CASE("objective: a dense target's second chamfer direction is a fresh draw; deterministic, unbiased") {
+  const Case c;
+  geo::MatX3d near = c.sphere.V;
+  near.col(0) *= 0.6;
+  near.col(2) *= 0.8;
+  auto chamfer = [&](int target_samples, int threads, std::uint64_t seed) {
+    ThreadLimit limit(threads);
+    ad::Parameter<float> V("v", near.cast<float>());
+    ad::Tape<float> tape;
+    Rng rng(seed);
+    optim::ObjectiveOptions options;
+    options.target_samples = target_samples;
+    const optim::ObjectiveTerms t = optim::evaluate_objective(tape.leaf(V), c.structure, *c.target, options, rng);
+    tape.backward(t.total);
+    return std::pair<float, ad::Matrix<float>>(t.chamfer.item(), V.grad);
+  };
+  // 3000 target points: 5000 draws would be more than all of them, so all are used.
+  CHECK(chamfer(5000, 1, 3).first == chamfer(0, 1, 3).first);
+  // 500 of 3000: the same bits with 1 or 2 threads, another draw with another seed, and over many
+  // seeds the mean of the estimates is the full chamfer (the mesh samples are drawn alike).
+  CHECK(chamfer(500, 1, 4).first == chamfer(500, 2, 4).first);
+  CHECK(chamfer(500, 1, 4).second == chamfer(500, 2, 4).second);
+  double drawn = 0, full = 0;
+  for (std::uint64_t seed = 0; seed < 40; ++seed) {
+    drawn += chamfer(500, 1, seed).first / 40.0;
+    full += chamfer(0, 1, seed).first / 40.0;
+  }
+  CHECK(drawn == doctest::Approx(full).epsilon(0.05));
+  CHECK(chamfer(500, 1, 4).first != chamfer(0, 1, 4).first);
+}

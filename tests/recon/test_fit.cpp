@@ -7,7 +7,9 @@
 #include "recon/fit.h"
 #include "recon/initial_surface.h"
 #include "geometry/io/mesh_io.h"
+#include "geometry/marching_cubes.h"
 #include "geometry/metrics.h"
+#include "geometry/surface_distance.h"
 #include "tests/support/run.h"
 #include "tests/support/sagittal.h"
 #include "tests/support/shared_data.h"
@@ -87,7 +89,7 @@ TEST_CASE("cold-start fit: an ellipsoid start sits on an ellipsoidal organ, coar
 
 TEST_CASE("cold-start fit on real organs: closer to the true surface than marching cubes, untangled, mask-consistent" * pm::test::needs_shared_data()) {
   // The atlas meshes as sagittal MRI masks (5 mm x 0.7 mm); the bounds are looser than the
-  // bench's table (bench/bench_fidelity.cpp).
+  // bench's table (bench/bench_fidelity.cpp, docs/fidelity.md).
   for (const std::string name : {"hra_male_bladder", "hra_female_uterus"}) {
     CAPTURE(name);
     const geo::Mesh truth = geo::read_mesh(test::shared_data("real/meshes/" + name + ".stl"));
@@ -103,27 +105,35 @@ TEST_CASE("cold-start fit on real organs: closer to the true surface than marchi
     const double mc_distance = geo::surface_distances(mc.mesh, truth, 20000, rng_mc).mean_symmetric;
     MESSAGE(name << ": fit " << fit_distance << " mm, marching cubes " << mc_distance << " mm, native DSC "
                  << fit.final_terms.dsc << ", untangled " << fit.self_intersections_fitted << " pairs");
-    // The bladder is fitted far better than marching cubes; the uterus (a fold is untangled at the
-    // end) about as well, on this grid (bench/bench_fidelity has the table on the MRI grid).
-    CHECK(fit_distance < (name == "hra_male_bladder" ? 0.8 : 1.1) * mc_distance);
-    CHECK(fit.final_terms.dsc >= 0.96);
-    if (name == "hra_female_uterus") {
-      CHECK(fit.self_intersections_fitted > 0);  // so that untangling is exercised
-      // ... and the polish after it: kept, and no farther from the truth than the untangled fit.
-      CHECK(fit.polished);
-      recon::FitOptions no_polish = options;
-      no_polish.polish_iterations = 0;
-      const recon::FitResult unpolished = recon::fit_template(target.mesh, no_polish, &target.mask);
-      Rng rng_u(1);
-      const double unpolished_distance = geo::surface_distances(unpolished.mesh, truth, 20000, rng_u).mean_symmetric;
-      MESSAGE(name << ": without the polish " << unpolished_distance << " mm");
-      CHECK(!unpolished.polished);
-      CHECK(fit_distance <= unpolished_distance + 0.01);
-    }
+    CHECK(fit_distance < (name == "hra_male_bladder" ? 0.5 : 0.75) * mc_distance);
+    CHECK(fit.final_terms.dsc >= 0.975);
     CHECK(fit.self_intersections == 0);
     const geo::MeshReport report = geo::check_mesh(fit.mesh);
     INFO(report.summary());
     CHECK(report.fe_ready());
+    if (name != "hra_female_uterus") continue;
+    // Untangling and the polish after it, on the fit that folds there: the previous default
+    // (the paper's objective with Laplacian weight 2, fitted to the slice interpolation).
+    recon::FitOptions folding;
+    folding.data = recon::FitData::initial_surface;
+    folding.objective = recon::interpolation_fit_objective();
+    folding.target_points = 5000;
+    const recon::FitResult folded = recon::fit_template(target.mesh, folding, &target.mask);
+    CHECK(folded.self_intersections_fitted > 0);  // so that untangling is exercised
+    CHECK(folded.self_intersections == 0);
+    CHECK(geo::check_mesh(folded.mesh).fe_ready());
+    // ... and the polish: kept, and no farther from the truth than the untangled fit.
+    CHECK(folded.polished);
+    recon::FitOptions no_polish = folding;
+    no_polish.polish_iterations = 0;
+    const recon::FitResult unpolished = recon::fit_template(target.mesh, no_polish, &target.mask);
+    Rng rng_f(1), rng_u(1);
+    const double folded_distance = geo::surface_distances(folded.mesh, truth, 20000, rng_f).mean_symmetric;
+    const double unpolished_distance = geo::surface_distances(unpolished.mesh, truth, 20000, rng_u).mean_symmetric;
+    MESSAGE(name << ": previous default " << folded_distance << " mm, without the polish " << unpolished_distance << " mm");
+    CHECK(!unpolished.polished);
+    CHECK(folded_distance <= unpolished_distance + 0.01);
+    CHECK(fit_distance < folded_distance);  // the default is closer than the previous one
   }
 }
 
@@ -154,4 +164,31 @@ TEST_CASE("fit: the fine level's learning rate decays to final_lr_factor x, so t
     o.final_lr_factor = bad;
     CHECK_THROWS_AS(recon::fit_template(initial.mesh, o), InputError);
   }
+}
+
+TEST_CASE("make_fit_target: points on the mask's staircase by default, on the initial surface on request or without a mask") {
+  const geo::Mask mask = ellipsoid_mask();
+  recon::InitialSurfaceOptions interpolated;
+  interpolated.method = recon::SurfaceMethod::slice_interpolation;
+  const recon::InitialSurface initial = recon::initial_surface(mask, "ellipsoid", interpolated);
+  const geo::Mesh staircase = geo::marching_cubes(initial.mask);
+  const geo::SurfaceDistance to_staircase(staircase.V, staircase.F), to_initial(initial.mesh.V, initial.mesh.F);
+  auto max_distance = [](const recon::FitTarget& t, const geo::SurfaceDistance& surface) {
+    const geo::MatX3d world = t.frame.to_world(t.target.points.cast<double>());
+    return surface.distances(world).maxCoeff();
+  };
+  recon::FitOptions options;
+  Rng rng(1);
+  const recon::FitTarget on_mask = recon::make_fit_target(initial.mesh, &initial.mask, options, rng);
+  CHECK(on_mask.target.points.rows() == options.target_points);
+  CHECK(max_distance(on_mask, to_staircase) < 1e-3);
+  CHECK(max_distance(on_mask, to_initial) > 0.5);  // the terraces are not the interpolated surface
+  // The frame is the initial surface's either way (the start and the network's input use it).
+  CHECK((on_mask.frame.center - geo::CanonicalFrame::of(initial.mesh.V).center).norm() < 1e-12);
+  options.data = recon::FitData::initial_surface;
+  const recon::FitTarget on_surface = recon::make_fit_target(initial.mesh, &initial.mask, options, rng);
+  CHECK(max_distance(on_surface, to_initial) < 1e-3);
+  options.data = recon::FitData::mask_staircase;
+  const recon::FitTarget no_mask = recon::make_fit_target(initial.mesh, nullptr, options, rng);
+  CHECK(max_distance(no_mask, to_initial) < 1e-3);
 }

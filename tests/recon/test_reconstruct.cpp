@@ -112,8 +112,9 @@ TEST_CASE("reconstruct: two labels that touch along a wavy, oblique interface do
         labels.at(i, j, k) = x.x() - 0.3 * x.z() + 3.0 * std::sin(x.y() / 6.0) < 0 ? 1 : 2;
       }
   recon::TrainedModel model = small_model();
+  // The untrained model starts far from the data: the far-start schedule (1000 iterations)
+  // applies, as it would for a user (with 100 iterations the surfaces reach native DSC ~0.96).
   recon::ReconstructOptions apart;
-  apart.far_start_voxels = 0;  // 100 iterations, as measured in docs/reconstruct.md
   const recon::Reconstruction r = recon::reconstruct(labels, {{"left", 1}, {"right", 2}}, model, apart, "touching");
   REQUIRE(r.organs.size() == 2);
   CHECK_FALSE(r.organs[0].known);  // names the model does not know: organ-agnostic slot

@@ -127,8 +127,11 @@ TEST_CASE("stage 2: a non-leaf vertex tensor gives the same terms and vertex gra
   CHECK(net.total.item() == leaf.total.item());
   CHECK(net.chamfer.item() == leaf.chamfer.item());
   CHECK(net.edge.item() == leaf.edge.item());
-  CHECK(net.laplacian.item() == leaf.laplacian.item());
-  CHECK(net.normal.item() == leaf.normal.item());
+  // The default fit objective's regularisers (the paper's Laplacian and normal terms are off).
+  CHECK(net.laplacian_norm.item() == leaf.laplacian_norm.item());
+  CHECK(net.normal_consistency.item() == leaf.normal_consistency.item());
+  CHECK(net.laplacian.valid() == leaf.laplacian.valid());
+  CHECK(net.normal.valid() == leaf.normal.valid());
   net_tape.backward(net.total, ad::LeafGradients::keep_on_tape);
   leaf_tape.backward(leaf.total);
   const ad::Matrix<float>& g = net_tape.node(V.id()).grad;
