@@ -108,6 +108,7 @@ std::vector<Method> methods(int iterations) {
     o.start_shape = recon::FitStart::sphere;
     o.coarse_levels = 0;
     o.untangle = false;
+    o.final_lr_factor = 1.0;
   };
   m.push_back({"fit paper (mc target)", fitted(paper, Start::mc)});
   // The PyTorch3D recipe of peer_fidelity.py in pelvimesh's engine (20000 points on the
@@ -124,6 +125,7 @@ std::vector<Method> methods(int iterations) {
     o.start_shape = recon::FitStart::sphere;
     o.coarse_levels = 0;
     o.untangle = false;
+    o.final_lr_factor = 1.0;
   };
   m.push_back({"torch3d recipe (pelvimesh engine)", fitted(torch3d, Start::mc)});
   // Why the recipe is closer on bladders: one change at a time (docs/fidelity.md).
@@ -138,6 +140,7 @@ std::vector<Method> methods(int iterations) {
     o.data = recon::FitData::initial_surface;
     o.objective = recon::interpolation_fit_objective();
     o.target_points = 5000;
+    o.final_lr_factor = 1.0;
   };
   m.push_back({"fit interpolation (previous default)", fitted(previous)});
   auto previous_mc = [=](recon::FitOptions& o) { previous(o); o.target_points = 20000; };
@@ -145,7 +148,7 @@ std::vector<Method> methods(int iterations) {
   m.push_back({"why: + Laplacian 0.1", fitted([=](recon::FitOptions& o) { previous_mc(o); o.objective.weights.laplacian = 0.1; }, Start::mc)});
   auto lapnorm = [=](recon::FitOptions& o) { previous_mc(o); o.objective.weights.laplacian = 0; o.objective.weights.laplacian_norm = 0.1; };
   m.push_back({"why: + unsquared Laplacian 0.1", fitted(lapnorm, Start::mc)});
-  m.push_back({"why: + consistency, no normal term", fitted([=](recon::FitOptions& o) { lapnorm(o); o.objective.weights.normal = 0; o.objective.weights.normal_consistency = 0.01; }, Start::mc)});
+  m.push_back({"why: + consistency instead of normal", fitted([=](recon::FitOptions& o) { lapnorm(o); o.objective.weights.normal = 0; o.objective.weights.normal_consistency = 0.01; }, Start::mc)});
   m.push_back({"why: + SGD 2000", fitted([=](recon::FitOptions& o) { lapnorm(o); o.optimizer = recon::Optimizer::sgd_momentum; o.learning_rate = 1.0; o.iterations = 2000; }, Start::mc)});
 
   m.push_back({"fit default", fitted([](recon::FitOptions&) {})});
@@ -156,7 +159,7 @@ std::vector<Method> methods(int iterations) {
   m.push_back({"fit L5", fitted([](recon::FitOptions& o) { o.template_level = 5; o.coarse_levels = 3; })});
   m.push_back({"fit L5 2000", fitted([](recon::FitOptions& o) { o.template_level = 5; o.coarse_levels = 3; o.iterations = 2000; })});
   m.push_back({"fit 2000", fitted([](recon::FitOptions& o) { o.iterations = 2000; })});
-  m.push_back({"fit decay 0.1", fitted([](recon::FitOptions& o) { o.final_lr_factor = 0.1; })});
+  m.push_back({"fit constant rate", fitted([](recon::FitOptions& o) { o.final_lr_factor = 1.0; })});
   return m;
 }
 

@@ -6,7 +6,7 @@
 # ../shared/peers/peer_fidelity.py: its own marching cubes, the 3D Slicer pipeline and the
 # PyTorch3D recipe (2000 iterations, ~1-2 min a mask; cached by mask and truth hashes in
 # OUT/peer_cache, so a rerun with other pelvimesh code only reruns our rows).
-# Usage: bench/run_fidelity.sh [build-dir] [out-dir] [subjects] [placements] [peer-filter]
+# Usage: [METHODS=a,b,...] bench/run_fidelity.sh [build-dir] [out-dir] [subjects] [placements] [peer-filter]
 #   peer-filter: a regular expression on the case folders the PyTorch3D peer runs on (default
 #   "hra_": the real organs; "." for every case)
 # Needs Debian's python3-vtk9 python3-nibabel python3-scipy python3-torch (run with /usr/bin/python3).
@@ -18,7 +18,7 @@ subjects=${3:-10}
 placements=${4:-8}
 filter=${5:-hra_}
 shared=${PELVIMESH_SHARED_DATA:-$here/../../shared/data}
-methods="mc+windowed-sinc,interpolated,fit paper (mc target),fit default"
+methods=${METHODS:-"mc+windowed-sinc,interpolated,fit default"}
 mkdir -p "$out"
 echo "== $(date -u +%FT%TZ) $(git -C "$here" rev-parse --short HEAD 2>/dev/null || echo unknown), load: $(uptime)"
 "$build/bench/bench_fidelity" "$shared" --subjects "$subjects" --placements "$placements" --out "$out/cases" \

@@ -41,12 +41,16 @@ TEST_CASE("fit --help states the default objective, as the defaults are") {
   REQUIRE(h.exit_code == 0);
   const pm::optim::ObjectiveWeights w = pm::recon::FitOptions{}.objective.weights;
   using pm::cli::number_text;
-  CHECK(h.out.find("chamfer + " + number_text(w.edge) + " edge + " + number_text(w.laplacian) + " Laplacian + " +
-                   number_text(w.normal) + " normal") != std::string::npos);
-  const auto at = h.out.find("--laplacian-weight W");
+  // The default's terms (docs/fidelity.md), each with its weight; the paper's Laplacian and normal
+  // terms are off.
+  REQUIRE(w.laplacian == 0.0);
+  REQUIRE(w.normal == 0.0);
+  CHECK(h.out.find("chamfer + " + number_text(w.edge) + " edge + " + number_text(w.laplacian_norm) + " |Laplacian| + " +
+                   number_text(w.normal_consistency) + " normal consistency\n") != std::string::npos);
+  const auto at = h.out.find("--laplacian-norm-weight W");
   REQUIRE(at != std::string::npos);
-  // "(default: 2; >= 0)": the default, then the range the option accepts.
-  CHECK(h.out.find("(default: " + number_text(w.laplacian) + "; >= 0)", at) < h.out.find("--", at + 3));
+  // "(default: 0.1; >= 0)": the default, then the range the option accepts.
+  CHECK(h.out.find("(default: " + number_text(w.laplacian_norm) + "; >= 0)", at) < h.out.find("--", at + 3));
 }
 
 TEST_CASE("every subcommand takes --threads N and writes its summary with --json FILE (tetra: --quality FILE)") {

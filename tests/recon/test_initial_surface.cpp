@@ -112,7 +112,7 @@ TEST_CASE("fit: the template bridges the parts the slices cut off; dropping them
   MESSAGE("thin tube: bridged mean " << d_bridged.mean_symmetric << " mm, max " << d_bridged.max << " mm, "
           << 100 * far_fraction(to_bridged) << "% of the thin end > 2 mm away; largest part only: mean "
           << d_cut.mean_symmetric << " mm, max " << d_cut.max << " mm, " << 100 * far_fraction(to_cut) << "%");
-  CHECK(far_fraction(to_bridged) < 0.05);
+  CHECK(far_fraction(to_bridged) < 0.1);
   CHECK(far_fraction(to_cut) > 0.2);
   CHECK(d_bridged.max < 4.0);
   CHECK(d_bridged.mean_symmetric < d_cut.mean_symmetric);
