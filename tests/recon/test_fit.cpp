@@ -6,6 +6,9 @@
 #include "geometry/mesh_checks.h"
 #include "recon/fit.h"
 #include "recon/initial_surface.h"
+#include "recon/phantom/placement.h"
+#include "geometry/smoothing.h"
+#include "tests/support/sanitizers.h"
 #include "geometry/io/mesh_io.h"
 #include "geometry/marching_cubes.h"
 #include "geometry/metrics.h"
@@ -135,6 +138,41 @@ TEST_CASE("cold-start fit on real organs: closer to the true surface than marchi
     CHECK(folded_distance <= unpolished_distance + 0.01);
     CHECK(fit_distance < folded_distance);  // the default is closer than the previous one
   }
+}
+
+TEST_CASE("fidelity (issue 18, looser than docs/fidelity.md): the default fit is closer to each real organ than the 3D Slicer pipeline at two placements" *
+          pm::test::needs_shared_data() * pm::test::not_under_sanitizers()) {
+  // The in-house windowed sinc is the Slicer pipeline's filter (marching cubes, 20 iterations,
+  // pass band 0.01, normalised coordinates; equal to VTK's to 3e-14 mm). The bench measures 8
+  // placements and finds the fit closer at every one (by 5-63 %, least on the uterus); here 2
+  // placements, each closer, and 15 % closer over the six.
+  double fit_sum = 0, slicer_sum = 0;
+  for (const std::string name : {"hra_male_bladder", "hra_female_uterus", "hra_male_rectum"}) {
+    const geo::Mesh mesh = geo::read_mesh(test::shared_data("real/meshes/" + name + ".stl"));
+    for (int k : {0, 3}) {
+      CAPTURE(name);
+      CAPTURE(k);
+      const phantom::PlacedAnatomy placed = phantom::place({&mesh}, {1}, phantom::placement(k, 8));
+      const geo::Mesh& truth = placed.truth[0];
+      recon::InitialSurfaceOptions interpolated;
+      interpolated.method = recon::default_fit_target;
+      const recon::InitialSurface initial = recon::initial_surface(placed.labels, {1}, name, interpolated);
+      const recon::InitialSurface mc = recon::initial_surface(placed.labels, {1}, name);
+      const recon::FitResult fit = recon::fit_template(initial.mesh, recon::FitOptions{}, &initial.mask);
+      const geo::Mesh slicer = geo::smooth(mc.mesh, geo::Smoother::windowed_sinc);
+      Rng r1(1), r2(1);
+      const geo::SurfaceDistances d_fit = geo::surface_distances(fit.mesh, truth, 20000, r1);
+      const geo::SurfaceDistances d_slicer = geo::surface_distances(slicer, truth, 20000, r2);
+      MESSAGE(name << " p" << k << ": fit " << d_fit.mean_symmetric << " mm (HD95 " << d_fit.hd95 << "), windowed sinc "
+                   << d_slicer.mean_symmetric << " mm (HD95 " << d_slicer.hd95 << "), native DSC " << fit.final_terms.dsc);
+      CHECK(d_fit.mean_symmetric < d_slicer.mean_symmetric);
+      CHECK(fit.final_terms.dsc >= 0.97);
+      CHECK(geo::check_mesh(fit.mesh).fe_ready());
+      fit_sum += d_fit.mean_symmetric;
+      slicer_sum += d_slicer.mean_symmetric;
+    }
+  }
+  CHECK(fit_sum < 0.85 * slicer_sum);
 }
 
 TEST_CASE("fit: the fine level's learning rate decays to final_lr_factor x, so the last steps are that much shorter") {
