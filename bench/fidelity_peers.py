@@ -69,7 +69,7 @@ def cmd_peers(a):
 
 
 def cmd_judge(a):
-    todo = placements(a.dir)
+    todo = [d for d in placements(a.dir) if re.search(a.match, d)]
     for n, d in enumerate(todo):
         with open(os.path.join(d, 'ours.json')) as f:
             ours = json.load(f)
@@ -141,7 +141,7 @@ def main():
     ap.add_argument('--peer', default=DEFAULT_PEER)
     ap.add_argument('--torch-iterations', type=int, default=2000)
     ap.add_argument('--methods', default='')
-    ap.add_argument('--match', default='.', help='peers: only the case folders matching this regular expression')
+    ap.add_argument('--match', default='.', help='peers, judge: only the case folders matching this regular expression')
     a = ap.parse_args()
     if a.cache is None:
         a.cache = os.path.join(a.dir, '..', 'peer_cache')

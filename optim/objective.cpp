@@ -43,12 +43,9 @@ ObjectiveTerms evaluate_objective(const ad::Tensor<float>& V, const MeshStructur
   const Eigen::Index nq = target.points.rows();
   const bool drawn = np > 0 && options.target_samples > 0 && nq > options.target_samples;
   if (drawn) {
-    work.target_pick.resize(static_cast<std::size_t>(options.target_samples));
     work.target_subset.resize(options.target_samples, 3);
     for (Eigen::Index k = 0; k < options.target_samples; ++k) {
-      const int q = static_cast<int>(rng.below(static_cast<std::uint64_t>(nq)));
-      work.target_pick[static_cast<std::size_t>(k)] = q;
-      work.target_subset.row(k) = target.points.row(q);
+      work.target_subset.row(k) = target.points.row(static_cast<Eigen::Index>(rng.below(static_cast<std::uint64_t>(nq))));
     }
   }
   const ad::Matrix<float>& second = drawn ? work.target_subset : target.points;

@@ -64,8 +64,7 @@ struct ObjectiveWorkspace {
   ad::Matrix<float> sample_bary;
   geo::PointGrid<float>::Points queries;  // the mesh samples, then the face centroids
   std::vector<int> to_target, to_mesh;
-  std::vector<int> target_pick;             // the target points of the second direction, when drawn
-  ad::Matrix<float> target_subset;          // ... and their positions
+  ad::Matrix<float> target_subset;          // the target points of the second direction, when drawn
   std::vector<float> squared, squared_mesh;  // distances of the matches (unused)
   geo::PointGrid<float> mesh_grid;
   ad::Matrix<float> target_normals;
