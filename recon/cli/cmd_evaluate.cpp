@@ -122,7 +122,7 @@ int run_evaluate(int argc, char** argv) {
     args.option("split", 0, "NAME", "the split evaluated: test, val or train (without it: a cohort's test split, every row of a manifest)", &split_text);
     args.option("iterations", 0, "N", "cold-fit iterations (and of the hot-start refinement `hot`)", &method.fit.iterations);
     args.option("hybrid-iterations", 0, "N", "refinement iterations of the hybrid (the paper's 100; as in reconstruct, an organ whose start is farther "
-                "than one voxel from the data gets the cold fit's 1000)", &method.hybrid_iterations);
+                "than one voxel from the data gets the cold fit's --iterations, through its coarse levels)", &method.hybrid_iterations);
     args.option("curve-every", 0, "K", "a Fig. 6 curve point every K iterations (0: no curves)", &method.curve_every);
     args.option("tet-scans", 0, "N", "tetrahedralise (Table 3) the first N scans' organs (-1: all, 0: none)", &tet_scans);
     args.option("tet-settings", 0, "NAME", "paper (Gmsh Delaunay on the surface as given) or pipeline (pelvimesh tetra's "

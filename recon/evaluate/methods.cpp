@@ -195,7 +195,9 @@ MethodRun run_method(const MethodSpec& method, OrganData& organ, const std::stri
       const recon::InitialSurface& initial = organ.interpolated();
       const Reference& ref = organ.reference();
       const auto t1 = Clock::now();
-      run.mesh = logged_fit(initial, options.fit, nullptr, ref, options, run.curve).mesh;
+      const recon::FitResult fitted = logged_fit(initial, options.fit, nullptr, ref, options, run.curve);
+      run.mesh = fitted.mesh;
+      run.iterations = fitted.iterations;
       run.seconds = since(t1);
       run.ls_before = geo::icosphere(options.fit.template_level).V;
       return run;
@@ -216,7 +218,9 @@ MethodRun run_method(const MethodSpec& method, OrganData& organ, const std::stri
         fit.target_points = options.fit.target_points;
         fit.seed = options.fit.seed;
         fit.template_level = model.template_level;
-        run.mesh = logged_fit(input.initial, fit, &start, ref, options, run.curve).mesh;
+        const recon::FitResult fitted = logged_fit(input.initial, fit, &start, ref, options, run.curve);
+        run.mesh = fitted.mesh;
+        run.iterations = fitted.iterations;
       }
       run.seconds = since(t1);
       run.ls_before = sphere.V;
@@ -249,6 +253,7 @@ HybridRuns run_hybrid(const MethodSpec& method, const geo::LabelMap& labels, con
   ro.refine = recon::hot_start_refinement(options.hybrid_iterations);
   ro.refine.target_points = options.fit.target_points;
   ro.refine.seed = options.fit.seed;
+  ro.extended_iterations = options.fit.iterations;  // a far start gets the cold fit's iterations
   try {
     const recon::Reconstruction r = recon::reconstruct(labels, requests, model, ro, source);
     const geo::MatX3d sphere = geo::icosphere(model.template_level).V;
@@ -256,6 +261,7 @@ HybridRuns run_hybrid(const MethodSpec& method, const geo::LabelMap& labels, con
       const recon::OrganReconstruction& o = r.organs[k];
       MethodRun run;
       run.mesh = o.fit.mesh;
+      run.iterations = o.fit.iterations;
       run.ls_before = sphere;
       run.seconds = o.seconds_input + o.seconds_network + o.seconds_refine + o.seconds_checks +
                     r.seconds_contacts / static_cast<double>(r.organs.size());

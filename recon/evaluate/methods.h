@@ -94,6 +94,7 @@ struct MethodRun {
   std::optional<geo::MatX3d> ls_before;  // canonical positions before the deformation (LS)
   std::vector<CurvePoint> curve;
   double seconds = 0;                   // the method's own work, without setup_seconds
+  int iterations = -1;                  // of the fit that made the surface; -1: none
 };
 
 // Throws what the steps throw (InputError for a mask it cannot reconstruct). Not for `hybrid`.

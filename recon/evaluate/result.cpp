@@ -65,6 +65,7 @@ const std::array<MetricInfo, kMetricCount>& metric_infos() {
       {Metric::fe_ready, "fe_ready", "FE-ready", Better::higher},
       {Metric::vertices, "vertices", "vertices", Better::none},
       {Metric::seconds, "seconds", "time (s)", Better::lower},
+      {Metric::iterations, "iterations", "iterations", Better::none},
       {Metric::tets, "tets", "tets", Better::none},
       {Metric::tets_inverted, "tets_inverted", "inverted tets", Better::lower},
       {Metric::sicn_min, "sicn_min", "minSICN", Better::higher},

@@ -28,6 +28,8 @@ enum class Metric {
   fe_ready,                 // 1 closed, manifold, genus 0, outward, no self-intersection; else 0
   vertices,
   seconds,                  // the method's own time (the initial surface included)
+  iterations,               // of the fit or refinement that made the surface (NaN: no fit); the hybrid's
+                            // 100, or the cold fit's iterations for a far start (extended schedule)
   tets,                     // tetrahedral mesh (Table 3), same Gmsh settings for every method
   tets_inverted,
   sicn_min, sicn_worst10,

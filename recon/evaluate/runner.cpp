@@ -233,6 +233,7 @@ Evaluation run_evaluation(const CaseList& cases, Models& models, const EvaluateO
                   run = run_method(method, organ_data, organ.organ, models, options.method);
                 }
                 row[Metric::seconds] = run.seconds + organ_data.setup_seconds(method, models);
+                row[Metric::iterations] = run.iterations >= 0 ? run.iterations : NAN;
                 measure_surface(run.mesh, organ_data.reference(), run.ls_before ? &*run.ls_before : nullptr,
                                 options.method.measure, row);
                 row.curve = std::move(run.curve);

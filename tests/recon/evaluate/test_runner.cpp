@@ -23,8 +23,8 @@ eval::Models load_models(const test::EvalFixture& f) {
 eval::EvaluateOptions quick_options(const std::string& cache) {
   eval::EvaluateOptions o;
   o.methods = eval::select_methods("mc,laplacian,interp,cold,network,hybrid,hot", true, {});
-  o.method.hybrid_iterations = 10;
   o.method = test::quick_method_options();
+  o.method.hybrid_iterations = 10;
   o.tet_scans = 1;
   o.tet_methods = {"laplacian", "cold"};
   o.cache_dir = cache;
@@ -108,6 +108,16 @@ TEST_CASE("evaluation runner: every organ x method, a failing organ reported, ca
   CHECK(row(first, "uterus", "cold").curve.empty());  // no truth, no curve
   CHECK(row(first, "bladder", "network")[eval::Metric::vertices] == 642);
   CHECK(row(first, "uterus", "hybrid")[eval::Metric::vertices] == 642);
+  // The iterations each fit ran: the cold fit's 40; the hybrid's 10, or the cold fit's 40 for a
+  // far start (the untrained model's start may be one); none for a surface without a fit.
+  CHECK(cold[eval::Metric::iterations] == 40);
+  CHECK(row(first, "bladder", "hot")[eval::Metric::iterations] == 40);
+  for (const char* organ : {"bladder", "uterus"}) {
+    const double h = row(first, organ, "hybrid")[eval::Metric::iterations];
+    CHECK((h == 10 || h == 40));
+  }
+  CHECK(std::isnan(mc[eval::Metric::iterations]));
+  CHECK(std::isnan(row(first, "bladder", "network")[eval::Metric::iterations]));
   CHECK(row(first, "rectum", "hybrid").error.find("label") != std::string::npos);
 
   {  // a rerun takes every row from the cache, the same rows
