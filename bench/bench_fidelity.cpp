@@ -16,7 +16,8 @@
 //   SHARED_DATA_DIR  holds real/meshes/hra_*.stl
 //   --subjects N     phantom test subjects (default 10; 0: real meshes only)
 //   --placements P   placements per organ (default 8)
-//   --methods        subset of the method names below (default: all)
+//   --methods        subset of the method names below, separated by commas (a comma followed by a
+//                    space is part of a name) (default: all)
 //   --organs         subset of the case names (hra_male_bladder, P002_bladder, ...)
 //   --only-placements  subset of the placements (e.g. 0,4)
 #include <algorithm>
@@ -157,6 +158,8 @@ std::vector<Method> methods(int iterations) {
   m.push_back({"fit lapnorm 0.3", fitted([](recon::FitOptions& o) { o.objective.weights.laplacian_norm = 0.3; })});
   m.push_back({"fit 5000", fitted([](recon::FitOptions& o) { o.target_points = 5000; })});
   m.push_back({"fit L5", fitted([](recon::FitOptions& o) { o.template_level = 5; o.coarse_levels = 3; })});
+  m.push_back({"fit L5 lapnorm 0.2", fitted([](recon::FitOptions& o) { o.template_level = 5; o.coarse_levels = 3; o.objective.weights.laplacian_norm = 0.2; })});
+  m.push_back({"fit L5 lapnorm 0.4", fitted([](recon::FitOptions& o) { o.template_level = 5; o.coarse_levels = 3; o.objective.weights.laplacian_norm = 0.4; })});
   m.push_back({"fit L5 2000", fitted([](recon::FitOptions& o) { o.template_level = 5; o.coarse_levels = 3; o.iterations = 2000; })});
   m.push_back({"fit 2000", fitted([](recon::FitOptions& o) { o.iterations = 2000; })});
   m.push_back({"fit constant rate", fitted([](recon::FitOptions& o) { o.final_lr_factor = 1.0; })});
@@ -240,10 +243,16 @@ int main(int argc, char** argv) {
   std::string out_dir;
   std::vector<std::string> only, organs;
   std::vector<int> only_placements;
-  auto list = [](const char* text) {
+  // Items separated by commas; a comma followed by a space belongs to the name ("fit default,
+  // interpolated data" is one method).
+  auto list = [](const std::string& text) {
     std::vector<std::string> items;
-    std::stringstream stream(text);
-    for (std::string item; std::getline(stream, item, ',');) items.push_back(item);
+    if (text.empty()) return items;
+    items.emplace_back();
+    for (std::size_t i = 0; i < text.size(); ++i) {
+      if (text[i] == ',' && (i + 1 == text.size() || text[i + 1] != ' ')) items.emplace_back();
+      else items.back() += text[i];
+    }
     return items;
   };
   for (int a = 2; a < argc; ++a) {
