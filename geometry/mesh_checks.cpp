@@ -8,7 +8,6 @@
 #include "common/error.h"
 #include "geometry/mesh_measures.h"
 #include "geometry/self_intersection.h"
-#include "geometry/topology.h"
 
 namespace pm::geo {
 
@@ -21,41 +20,66 @@ struct EdgeUse {
   }
 };
 
-// Faces around vertex v linked when they share an edge (v, w): one group = one fan.
-bool is_single_fan(const MatX3i& F, int v, const std::vector<int>& faces) {
-  if (faces.size() <= 1) return true;
-  std::vector<std::array<int, 2>> spokes;  // (w, local face index)
-  for (size_t i = 0; i < faces.size(); ++i) {
+// Faces around vertex v linked when they share an edge (v, w): one group = one fan. `spokes` and
+// `parent` are scratch buffers (reused across vertices: no allocation per vertex).
+bool is_single_fan(const MatX3i& F, int v, const int* faces, std::size_t count, std::vector<std::array<int, 2>>& spokes,
+                   std::vector<int>& parent) {
+  if (count <= 1) return true;
+  spokes.clear();  // (w, local face index)
+  for (std::size_t i = 0; i < count; ++i) {
     for (int k = 0; k < 3; ++k) {
       const int w = F(faces[i], k);
       if (w != v) spokes.push_back({w, static_cast<int>(i)});
     }
   }
   std::sort(spokes.begin(), spokes.end());
-  std::vector<int> parent(faces.size());
+  parent.resize(count);
   std::iota(parent.begin(), parent.end(), 0);
   auto find = [&](int x) {
-    while (parent[static_cast<size_t>(x)] != x) x = parent[static_cast<size_t>(x)];
+    while (parent[static_cast<std::size_t>(x)] != x) x = parent[static_cast<std::size_t>(x)];
     return x;
   };
-  size_t groups = faces.size();
-  for (size_t i = 1; i < spokes.size(); ++i) {
+  std::size_t groups = count;
+  for (std::size_t i = 1; i < spokes.size(); ++i) {
     if (spokes[i][0] != spokes[i - 1][0]) continue;
     const int ra = find(spokes[i][1]), rb = find(spokes[i - 1][1]);
     if (ra != rb) {
-      parent[static_cast<size_t>(std::max(ra, rb))] = std::min(ra, rb);
+      parent[static_cast<std::size_t>(std::max(ra, rb))] = std::min(ra, rb);
       --groups;
     }
   }
   return groups == 1;
 }
 
-}  // namespace
+// Faces connected through shared edges, from the edge uses sorted by (a, b, face): the same
+// labels as topology.h's face_components (components numbered in the order of their first face).
+std::vector<int> components_from_uses(const std::vector<EdgeUse>& uses, int nf) {
+  std::vector<int> parent(static_cast<std::size_t>(nf));
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int x) {
+    while (parent[static_cast<std::size_t>(x)] != x) {
+      parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
+      x = parent[static_cast<std::size_t>(x)];
+    }
+    return x;
+  };
+  for (std::size_t i = 1; i < uses.size(); ++i) {
+    if (uses[i].a != uses[i - 1].a || uses[i].b != uses[i - 1].b) continue;
+    const int ra = find(uses[i].face), rb = find(uses[i - 1].face);
+    if (ra != rb) parent[static_cast<std::size_t>(std::max(ra, rb))] = std::min(ra, rb);
+  }
+  std::vector<int> label(static_cast<std::size_t>(nf), -1);
+  int count = 0;
+  for (int f = 0; f < nf; ++f) {
+    const int r = find(f);
+    if (label[static_cast<std::size_t>(r)] < 0) label[static_cast<std::size_t>(r)] = count++;
+    label[static_cast<std::size_t>(f)] = label[static_cast<std::size_t>(r)];
+  }
+  return label;
+}
 
-std::vector<int> degenerate_faces(const Mesh& mesh, double relative_area) {
-  if (!(relative_area >= 0.0)) throw InputError("degenerate_faces: relative_area must be >= 0");
-  const Eigen::VectorXd area = face_areas(mesh);  // validates indices
-  const double h = mean_edge_length(mesh);
+// Faces with a repeated corner or an area at most relative_area x h^2 (h: the mean edge length).
+std::vector<int> degenerate_faces_at(const Mesh& mesh, const Eigen::VectorXd& area, double relative_area, double h) {
   const double threshold = relative_area * h * h;
   std::vector<int> out;
   for (int f = 0; f < mesh.F.rows(); ++f) {
@@ -64,6 +88,14 @@ std::vector<int> degenerate_faces(const Mesh& mesh, double relative_area) {
     if (repeated || area(f) <= threshold) out.push_back(f);
   }
   return out;
+}
+
+}  // namespace
+
+std::vector<int> degenerate_faces(const Mesh& mesh, double relative_area) {
+  if (!(relative_area >= 0.0)) throw InputError("degenerate_faces: relative_area must be >= 0");
+  const Eigen::VectorXd area = face_areas(mesh);  // validates indices
+  return degenerate_faces_at(mesh, area, relative_area, mean_edge_length(mesh));
 }
 
 std::vector<int> duplicate_faces(const MatX3i& F) {
@@ -96,8 +128,11 @@ MeshReport check_mesh(const Mesh& mesh, const MeshCheckOptions& options) {
   r.num_vertices = nv;
   r.num_faces = nf;
 
+  if (!(options.degenerate_relative_area >= 0.0)) throw InputError("degenerate_faces: relative_area must be >= 0");
   std::vector<EdgeUse> uses;
   std::vector<std::array<int, 2>> directed;
+  uses.reserve(static_cast<std::size_t>(nf) * 3);
+  directed.reserve(static_cast<std::size_t>(nf) * 3);
   for (int f = 0; f < nf; ++f) {
     for (int k = 0; k < 3; ++k) {
       const int u = F(f, k), v = F(f, (k + 1) % 3);
@@ -110,10 +145,11 @@ MeshReport check_mesh(const Mesh& mesh, const MeshCheckOptions& options) {
   std::sort(directed.begin(), directed.end());
   r.consistently_oriented = std::adjacent_find(directed.begin(), directed.end()) == directed.end();
 
-  const std::vector<int> component = face_components(F);
+  const std::vector<int> component = components_from_uses(uses, nf);
   r.components = nf > 0 ? *std::max_element(component.begin(), component.end()) + 1 : 0;
   std::vector<int> comp_edges(static_cast<size_t>(r.components), 0);
   std::vector<char> comp_closed(static_cast<size_t>(r.components), 1);
+  double length_sum = 0.0;  // over the unique edges in (a, b) order: mean_edge_length's sum
   for (size_t i = 0; i < uses.size();) {
     size_t j = i;
     while (j < uses.size() && uses[j].a == uses[i].a && uses[j].b == uses[i].b) ++j;
@@ -124,27 +160,46 @@ MeshReport check_mesh(const Mesh& mesh, const MeshCheckOptions& options) {
     if (n == 1) ++r.boundary_edges;
     if (n > 2) ++r.non_manifold_edges;
     if (n != 2) comp_closed[static_cast<size_t>(c)] = 0;
+    length_sum += (mesh.V.row(uses[i].a) - mesh.V.row(uses[i].b)).norm();
     i = j;
   }
+  const double mean_length = r.num_edges > 0 ? length_sum / static_cast<double>(r.num_edges) : 0.0;
 
-  const auto vf = vertex_faces(F, nv);
+  // The faces of each vertex (ascending, a face once), as offsets into one array.
+  std::vector<int> offset(static_cast<std::size_t>(nv) + 1, 0);
+  for (int f = 0; f < nf; ++f)
+    for (int k = 0; k < 3; ++k)
+      if (k == 0 || (F(f, k) != F(f, 0) && (k == 1 || F(f, 2) != F(f, 1)))) ++offset[static_cast<std::size_t>(F(f, k)) + 1];
+  for (int v = 0; v < nv; ++v) offset[static_cast<std::size_t>(v) + 1] += offset[static_cast<std::size_t>(v)];
+  std::vector<int> vertex_face(static_cast<std::size_t>(offset.back()));
+  {
+    std::vector<int> fill(offset.begin(), offset.end() - 1);
+    for (int f = 0; f < nf; ++f)
+      for (int k = 0; k < 3; ++k)
+        if (k == 0 || (F(f, k) != F(f, 0) && (k == 1 || F(f, 2) != F(f, 1))))
+          vertex_face[static_cast<std::size_t>(fill[static_cast<std::size_t>(F(f, k))]++)] = f;
+  }
   std::vector<int> comp_vertices(static_cast<size_t>(r.components), 0);
   std::vector<int> comp_faces(static_cast<size_t>(r.components), 0);
   for (int f = 0; f < nf; ++f) ++comp_faces[static_cast<size_t>(component[static_cast<size_t>(f)])];
   int referenced = 0;
+  std::vector<int> comps;
+  std::vector<std::array<int, 2>> spokes;
+  std::vector<int> parent;
   for (int v = 0; v < nv; ++v) {
-    const auto& faces = vf[static_cast<size_t>(v)];
-    if (faces.empty()) {
+    const int* faces = vertex_face.data() + offset[static_cast<std::size_t>(v)];
+    const std::size_t count = static_cast<std::size_t>(offset[static_cast<std::size_t>(v) + 1] - offset[static_cast<std::size_t>(v)]);
+    if (count == 0) {
       ++r.unreferenced_vertices;
       continue;
     }
     ++referenced;
-    std::vector<int> comps;
-    for (int f : faces) comps.push_back(component[static_cast<size_t>(f)]);
+    comps.clear();
+    for (std::size_t i = 0; i < count; ++i) comps.push_back(component[static_cast<size_t>(faces[i])]);
     std::sort(comps.begin(), comps.end());
     comps.erase(std::unique(comps.begin(), comps.end()), comps.end());
     for (int c : comps) ++comp_vertices[static_cast<size_t>(c)];
-    if (!is_single_fan(F, v, faces)) ++r.non_manifold_vertices;
+    if (!is_single_fan(F, v, faces, count, spokes, parent)) ++r.non_manifold_vertices;
   }
   r.euler_characteristic = referenced - r.num_edges + nf;
 
@@ -159,8 +214,7 @@ MeshReport check_mesh(const Mesh& mesh, const MeshCheckOptions& options) {
 
   r.signed_volume = signed_volume(mesh);
   r.outward = r.signed_volume > 0.0;
-  r.degenerate_faces =
-      static_cast<int>(degenerate_faces(mesh, options.degenerate_relative_area).size());
+  r.degenerate_faces = static_cast<int>(degenerate_faces_at(mesh, face_areas(mesh), options.degenerate_relative_area, mean_length).size());
   r.duplicate_faces = static_cast<int>(duplicate_faces(F).size());
   if (options.find_self_intersections) r.self_intersections = self_intersections(mesh);
   return r;

@@ -1,11 +1,14 @@
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <random>
 
 #include "common/error.h"
 #include "geometry/icosphere.h"
 #include "geometry/mesh_checks.h"
+#include "geometry/topology.h"
 
 using namespace pm::geo;
 
@@ -168,4 +171,29 @@ TEST_CASE("check_mesh: a vertex pushed through the sphere self-intersects") {
   Mesh bad = icosphere(1);
   bad.F(0, 0) = -1;
   CHECK_THROWS_AS(check_mesh(bad), pm::InputError);
+}
+
+TEST_CASE("check_mesh: on random face soups, the same components, degenerate faces and vertex counts as the separate functions") {
+  // check_mesh computes components, the mean edge length and each vertex's faces from its own
+  // edge list; they must agree with face_components, degenerate_faces and vertex_faces.
+  std::mt19937 rng(7);
+  for (int trial = 0; trial < 200; ++trial) {
+    const int nv = 3 + static_cast<int>(rng() % 12), nf = 1 + static_cast<int>(rng() % 25);
+    Mesh m;
+    m.V.resize(nv, 3);
+    for (int v = 0; v < nv; ++v)
+      for (int a = 0; a < 3; ++a) m.V(v, a) = static_cast<double>(rng() % 5);  // coincident points too
+    m.F.resize(nf, 3);
+    for (int f = 0; f < nf; ++f)
+      for (int k = 0; k < 3; ++k) m.F(f, k) = static_cast<int>(rng() % static_cast<unsigned>(nv));  // repeats too
+    const MeshReport r = check_mesh(m, {.find_self_intersections = false});
+    const std::vector<int> comp = face_components(m.F);
+    CHECK(r.components == *std::max_element(comp.begin(), comp.end()) + 1);
+    CHECK(r.degenerate_faces == static_cast<int>(degenerate_faces(m, 1e-10).size()));
+    const auto vf = vertex_faces(m.F, nv);
+    int unreferenced = 0;
+    for (const auto& faces : vf) unreferenced += faces.empty();
+    CHECK(r.unreferenced_vertices == unreferenced);
+    CHECK(r.euler_characteristic == (nv - unreferenced) - r.num_edges + nf);
+  }
 }
