@@ -75,7 +75,13 @@ Kept keep_near_components(const geo::Components& parts, double gap_mm) {
 
 // Marching cubes on the mask or on its slice interpolation; inner shells (a background pocket
 // touching the outside only diagonally) are dropped, keeping the outer surface.
-geo::Mesh extract(const geo::Mask& mask, const std::string& source, const InitialSurfaceOptions& options) {
+// The surface of `mask` (its largest component) and that surface's genus (-1: not closed or not
+// manifold), checked once.
+struct Extracted {
+  geo::Mesh mesh;
+  int genus = -1;
+};
+Extracted extract(const geo::Mask& mask, const std::string& source, const InitialSurfaceOptions& options) {
   geo::Mesh mesh;
   if (options.method == SurfaceMethod::marching_cubes) {
     mesh = geo::marching_cubes(mask);
@@ -89,8 +95,12 @@ geo::Mesh extract(const geo::Mask& mask, const std::string& source, const Initia
       throw LimitError(source + ": " + e.what(), e.limit());
     }
   }
-  if (geo::check_mesh(mesh, topology_only).components > 1) mesh = geo::keep_largest_component(mesh).mesh;
-  return mesh;
+  geo::MeshReport report = geo::check_mesh(mesh, topology_only);
+  if (report.components > 1) {
+    mesh = geo::keep_largest_component(mesh).mesh;
+    report = geo::check_mesh(mesh, topology_only);
+  }
+  return {std::move(mesh), report.genus};
 }
 
 }  // namespace
@@ -148,8 +158,9 @@ InitialSurface initial_surface(const geo::Mask& input, const std::string& source
   out.mask = std::move(filled.mask);
   if (out.touches_border) out.warnings.push_back("the organ touches the image border: its surface is closed there");
 
-  out.mesh = extract(out.mask, source, options);
-  int genus = geo::check_mesh(out.mesh, topology_only).genus;
+  Extracted surface = extract(out.mask, source, options);
+  out.mesh = std::move(surface.mesh);
+  int genus = surface.genus;
   if (genus > 0 && options.remove_handles) {
     // Handles come from thin bridges (removed by opening) or tunnels (filled by closing) in the
     // segmentation, often between thick slices. Try both with growing balls and keep the candidate
@@ -173,10 +184,10 @@ InitialSurface initial_surface(const geo::Mask& input, const std::string& source
       if (c.opening && geo::connected_components(repaired, geo::Connectivity::six).count() > kept.count) continue;
       const std::int64_t change = std::abs(geo::count_foreground(repaired) - base);
       if (genus == 0 && change >= best_change) continue;
-      geo::Mesh candidate = extract(repaired, source, options);
-      const int g = geo::check_mesh(candidate, topology_only).genus;
+      Extracted candidate = extract(repaired, source, options);
+      const int g = candidate.genus;
       if (g >= 0 && (g < genus || (g == genus && change < best_change))) {
-        out.mesh = std::move(candidate);
+        out.mesh = std::move(candidate.mesh);
         genus = g;
         best_change = change;
         out.handle_repair = c.opening ? "opening" : "closing";
