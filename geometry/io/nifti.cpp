@@ -15,6 +15,7 @@
 #include "common/error.h"
 #include "common/limits.h"
 #include "common/memory.h"
+#include "geometry/io/nifti_detail.h"
 #include "geometry/labels.h"
 
 namespace pm::geo {
@@ -51,15 +52,6 @@ private:
   bool swap_;
 };
 
-int bytes_per_voxel(int datatype) {
-  switch (static_cast<NiftiDatatype>(datatype)) {
-    case NiftiDatatype::uint8: case NiftiDatatype::int8: return 1;
-    case NiftiDatatype::int16: case NiftiDatatype::uint16: return 2;
-    case NiftiDatatype::int32: case NiftiDatatype::uint32: case NiftiDatatype::float32: return 4;
-    case NiftiDatatype::int64: case NiftiDatatype::uint64: case NiftiDatatype::float64: return 8;
-  }
-  return 0;
-}
 
 std::string number(double v) {
   std::ostringstream s;
@@ -139,7 +131,7 @@ Parsed parse(const Loader& load, const std::string& path, const NiftiReadOptions
   for (int d = 0; d < 3; ++d) p.dims[d] = static_cast<int>(info.dim[d]);
 
   const int datatype = r.get<std::int16_t>(L.datatype);  // int16 in both versions
-  const int voxel_bytes = bytes_per_voxel(datatype);
+  const int voxel_bytes = nifti_bytes_per_voxel(datatype);
   if (voxel_bytes == 0) throw FileError(path, "unknown/unsupported datatype " + std::to_string(datatype));
   info.datatype = static_cast<NiftiDatatype>(datatype);
 
@@ -263,150 +255,7 @@ void for_each_value(const Parsed& p, Fn&& fn) {
   }
 }
 
-// Little-endian NIfTI-1 header + 4 zero extension bytes + data.
-Bytes encode_nifti1(const std::array<int, 3>& dims, const Eigen::Matrix4d& A, NiftiDatatype datatype,
-                    const Bytes& voxel_bytes) {
-  Bytes out(352, 0);
-  auto put = [&](std::size_t offset, auto value) {
-    std::uint8_t raw[sizeof value];
-    std::memcpy(raw, &value, sizeof value);
-    if constexpr (std::endian::native == std::endian::big) std::reverse(raw, raw + sizeof value);
-    std::memcpy(out.data() + offset, raw, sizeof value);
-  };
-  const Quatern q = affine_to_quatern(A);
-  put(0, std::int32_t{348});
-  put(40, std::int16_t{3});
-  for (int d = 0; d < 3; ++d) put(42 + 2 * d, static_cast<std::int16_t>(dims[d]));
-  for (int d = 3; d < 7; ++d) put(42 + 2 * d, std::int16_t{1});
-  put(70, static_cast<std::int16_t>(datatype));
-  put(72, static_cast<std::int16_t>(8 * bytes_per_voxel(static_cast<int>(datatype))));
-  put(76, static_cast<float>(q.qfac));
-  for (int d = 0; d < 3; ++d) put(80 + 4 * d, static_cast<float>(q.pixdim[d]));
-  for (int d = 3; d < 7; ++d) put(80 + 4 * d, 1.0f);
-  put(108, 352.0f);
-  put(112, 1.0f);
-  put(123, std::uint8_t{2});  // xyzt_units: mm
-  const char descrip[] = "pelvimesh";
-  std::memcpy(out.data() + 148, descrip, sizeof descrip);
-  put(252, std::int16_t{1});
-  put(254, std::int16_t{1});
-  for (int d = 0; d < 3; ++d) put(256 + 4 * d, static_cast<float>(q.bcd[d]));
-  for (int d = 0; d < 3; ++d) put(268 + 4 * d, static_cast<float>(q.offset[d]));
-  for (int row = 0; row < 3; ++row)
-    for (int c = 0; c < 4; ++c) put(280 + 16 * row + 4 * c, static_cast<float>(A(row, c)));
-  std::memcpy(out.data() + 344, "n+1\0", 4);
-  out.insert(out.end(), voxel_bytes.begin(), voxel_bytes.end());
-  return out;
-}
-
-template <class T>
-void check_writable(const Volume<T>& v) {
-  for (int d = 0; d < 3; ++d)
-    if (v.dims[d] < 1 || v.dims[d] > 32767)
-      throw InputError("NIfTI-1 writer: dimension " + std::to_string(v.dims[d]) + " outside 1..32767");
-  PELVIMESH_ASSERT(v.data.size() == static_cast<std::size_t>(v.dims[0]) * v.dims[1] * v.dims[2]);
-  if (!v.voxel_to_world.allFinite() || !(std::abs(v.voxel_to_world.template topLeftCorner<3, 3>().determinant()) > 1e-12))
-    throw InputError("NIfTI writer: singular or non-finite voxel-to-world affine");
-}
-
-template <class Out, class T>
-void append_little_endian(Bytes& out, const std::vector<T>& values) {
-  out.reserve(values.size() * sizeof(Out));
-  for (const T value : values) {
-    const Out v = static_cast<Out>(value);
-    std::uint8_t raw[sizeof(Out)];
-    std::memcpy(raw, &v, sizeof(Out));
-    if constexpr (std::endian::native == std::endian::big) std::reverse(raw, raw + sizeof(Out));
-    out.insert(out.end(), raw, raw + sizeof(Out));
-  }
-}
-
-void store(const std::string& path, Bytes file, const NiftiWriteOptions& options) {
-  if (options.gzip_level < 1 || options.gzip_level > 9) throw InputError("gzip_level: expected 1..9");
-  const bool gz = path.size() >= 3 && path.compare(path.size() - 3, 3, ".gz") == 0;
-  write_file_atomic(path, gz ? gzip(file, options.gzip_level) : file, options.overwrite);
-}
-
 }  // namespace
-
-Eigen::Matrix4d quatern_to_affine(const Eigen::Vector3d& bcd, const Eigen::Vector3d& offset,
-                                  const Eigen::Vector3d& pixdim, double qfac) {
-  double b = bcd[0], c = bcd[1], d = bcd[2];
-  double a = 1.0 - (b * b + c * c + d * d);
-  if (a < 1e-7) {  // a 180-degree rotation: renormalise (b, c, d), a = 0
-    const double s = 1.0 / std::sqrt(b * b + c * c + d * d);
-    b *= s, c *= s, d *= s;
-    a = 0.0;
-  } else {
-    a = std::sqrt(a);
-  }
-  Eigen::Matrix3d R;
-  R << a * a + b * b - c * c - d * d, 2 * (b * c - a * d), 2 * (b * d + a * c),
-       2 * (b * c + a * d), a * a + c * c - b * b - d * d, 2 * (c * d - a * b),
-       2 * (b * d - a * c), 2 * (c * d + a * b), a * a + d * d - c * c - b * b;
-  Eigen::Vector3d zoom;
-  for (int k = 0; k < 3; ++k) zoom[k] = std::isfinite(pixdim[k]) && pixdim[k] > 0 ? pixdim[k] : 1.0;
-  if (qfac < 0) zoom[2] = -zoom[2];
-  Eigen::Matrix4d A = Eigen::Matrix4d::Identity();
-  A.topLeftCorner<3, 3>() = R * zoom.asDiagonal();
-  A.block<3, 1>(0, 3) = offset;
-  return A;
-}
-
-Quatern affine_to_quatern(const Eigen::Matrix4d& A) {
-  Quatern q;
-  q.offset = A.block<3, 1>(0, 3);
-  Eigen::Matrix3d M = A.topLeftCorner<3, 3>();
-  for (int k = 0; k < 3; ++k) {
-    q.pixdim[k] = M.col(k).norm();
-    PELVIMESH_ASSERT(q.pixdim[k] > 0);
-    M.col(k) /= q.pixdim[k];
-  }
-  // Closest orthogonal matrix (polar factor); a negative determinant goes into qfac.
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d R = svd.matrixU() * svd.matrixV().transpose();
-  q.qfac = R.determinant() < 0 ? -1.0 : 1.0;
-  if (q.qfac < 0) R.col(2) = -R.col(2);
-  // Rotation -> unit quaternion (a, b, c, d), choosing the best-conditioned branch.
-  double a, b, c, d;
-  const double trace = R.trace();
-  if (trace > 0) {
-    a = 0.5 * std::sqrt(1.0 + trace);
-    b = (R(2, 1) - R(1, 2)) / (4 * a), c = (R(0, 2) - R(2, 0)) / (4 * a), d = (R(1, 0) - R(0, 1)) / (4 * a);
-  } else if (R(0, 0) >= R(1, 1) && R(0, 0) >= R(2, 2)) {
-    b = 0.5 * std::sqrt(1.0 + R(0, 0) - R(1, 1) - R(2, 2));
-    a = (R(2, 1) - R(1, 2)) / (4 * b), c = (R(0, 1) + R(1, 0)) / (4 * b), d = (R(0, 2) + R(2, 0)) / (4 * b);
-  } else if (R(1, 1) >= R(2, 2)) {
-    c = 0.5 * std::sqrt(1.0 + R(1, 1) - R(0, 0) - R(2, 2));
-    a = (R(0, 2) - R(2, 0)) / (4 * c), b = (R(0, 1) + R(1, 0)) / (4 * c), d = (R(1, 2) + R(2, 1)) / (4 * c);
-  } else {
-    d = 0.5 * std::sqrt(1.0 + R(2, 2) - R(0, 0) - R(1, 1));
-    a = (R(1, 0) - R(0, 1)) / (4 * d), b = (R(0, 2) + R(2, 0)) / (4 * d), c = (R(1, 2) + R(2, 1)) / (4 * d);
-  }
-  if (a < 0) b = -b, c = -c, d = -d;  // NIfTI stores b, c, d with a >= 0 implied
-  q.bcd = Eigen::Vector3d(b, c, d);
-  return q;
-}
-
-std::string orientation_code(const Eigen::Matrix4d& A) {
-  Eigen::Matrix3d M = A.topLeftCorner<3, 3>();
-  for (int k = 0; k < 3; ++k)
-    if (M.col(k).norm() > 0) M.col(k).normalize();
-  const char positive[3] = {'R', 'A', 'S'}, negative[3] = {'L', 'P', 'I'};
-  std::string code = "???";
-  bool row_used[3] = {false, false, false}, col_used[3] = {false, false, false};
-  for (int pick = 0; pick < 3; ++pick) {
-    int best_row = -1, best_col = -1;
-    for (int c = 0; c < 3; ++c)
-      for (int row = 0; row < 3; ++row)
-        if (!row_used[row] && !col_used[c] &&
-            (best_row < 0 || std::abs(M(row, c)) > std::abs(M(best_row, best_col))))
-          best_row = row, best_col = c;
-    row_used[best_row] = col_used[best_col] = true;
-    code[best_col] = M(best_row, best_col) >= 0 ? positive[best_row] : negative[best_row];
-  }
-  return code;
-}
 
 namespace {
 
@@ -616,40 +465,6 @@ std::optional<std::vector<LabelStat>> decode_label_stats(const Bytes& file, cons
   const Parsed p = parse(memory_loader(file, path), path, options, false);
   if (info) *info = p.info;
   return to_label_stats(p, path);
-}
-
-void write_label_map(const std::string& path, const LabelMap& labels, const NiftiWriteOptions& options) {
-  check_writable(labels);
-  std::int32_t lo = 0, hi = 0;
-  if (!labels.data.empty()) {
-    const auto [mn, mx] = std::minmax_element(labels.data.begin(), labels.data.end());
-    lo = *mn, hi = *mx;
-  }
-  LabelDatatype type = options.datatype;
-  if (type == LabelDatatype::smallest)
-    type = lo >= 0 && hi <= 255 ? LabelDatatype::uint8 : lo >= -32768 && hi <= 32767 ? LabelDatatype::int16 : LabelDatatype::int32;
-  Bytes data;
-  NiftiDatatype code = NiftiDatatype::int32;
-  const std::string range = " (labels span " + std::to_string(lo) + ".." + std::to_string(hi) + ")";
-  if (type == LabelDatatype::uint8) {
-    if (lo < 0 || hi > 255) throw InputError("write_label_map: labels do not fit uint8" + range);
-    append_little_endian<std::uint8_t>(data, labels.data);
-    code = NiftiDatatype::uint8;
-  } else if (type == LabelDatatype::int16) {
-    if (lo < -32768 || hi > 32767) throw InputError("write_label_map: labels do not fit int16" + range);
-    append_little_endian<std::int16_t>(data, labels.data);
-    code = NiftiDatatype::int16;
-  } else {
-    append_little_endian<std::int32_t>(data, labels.data);
-  }
-  store(path, encode_nifti1(labels.dims, labels.voxel_to_world, code, data), options);
-}
-
-void write_scalar_image(const std::string& path, const ScalarField& image, const NiftiWriteOptions& options) {
-  check_writable(image);
-  Bytes data;
-  append_little_endian<float>(data, image.data);
-  store(path, encode_nifti1(image.dims, image.voxel_to_world, NiftiDatatype::float32, data), options);
 }
 
 }  // namespace pm::geo
