@@ -121,7 +121,9 @@ Reconstruction reconstruct(const geo::LabelMap& labels, const std::vector<OrganR
     o.name = organs[static_cast<std::size_t>(i)].name;
     o.label = organs[static_cast<std::size_t>(i)].label;
     auto t0 = Clock::now();
-    o.input = make_organ_input(labels, o.label, source, model.input_options(options.seed));
+    OrganInputOptions input_options = model.input_options(options.seed);
+    input_options.surface.max_voxels = options.max_voxels;
+    o.input = make_organ_input(labels, o.label, source, input_options);
     o.seconds_input = seconds_since(t0);
     t0 = Clock::now();
     o.slot = organ_slot(model, o.name);
@@ -145,6 +147,7 @@ Reconstruction reconstruct(const geo::LabelMap& labels, const std::vector<OrganR
       const InitialSurface& s = out.organs[static_cast<std::size_t>(i)].input.initial;
       geo::SliceInterpolationOptions si;
       si.factor = model.input_options().surface.interpolation_factor;
+      si.max_voxels = options.max_voxels;
       field[static_cast<std::size_t>(i)] = geo::interpolate_slices(s.mask, si);
       box[static_cast<std::size_t>(i)] = mask_box(s.mask, 0.5 * options.neighbour_distance_mm);
     });

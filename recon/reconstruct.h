@@ -30,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include "common/limits.h"
 #include "geometry/mesh_checks.h"
 #include "recon/fit.h"
 #include "recon/hot_start.h"
@@ -67,6 +68,9 @@ struct ReconstructOptions {
   // ... and, when > 0, through this many coarser template levels first, from the start's coarse
   // vertices (FitOptions::coarse_from_start), as the cold fit does from its ellipsoid.
   int extended_coarse_levels = FitOptions{}.coarse_levels;
+  // Of each organ's slice interpolation (its initial surface and its neighbours' exclusion
+  // field): LimitError beyond.
+  double max_voxels = default_max_voxels;
 };
 
 struct OrganReconstruction {

@@ -12,6 +12,7 @@
 #include "geometry/io/nifti.h"
 #include "recon/cli/args.h"
 #include "recon/cli/label_args.h"
+#include "recon/cli/limit_args.h"
 #include "recon/cli/outputs.h"
 #include "recon/model_location.h"
 #include "recon/organ_summary.h"
@@ -46,6 +47,7 @@ int run_reconstruct(int argc, char** argv) {
     std::vector<std::string> inputs;
     std::string labels, out_dir, model_path, format = "stl", tetra_path, json_path, log_path;
     recon::ReconstructOptions options;
+    Limits limits;
     int threads = 0, log_every = 10, iterations = -1;
     bool force = false, no_separate = false;
     ArgParser args("reconstruct",
@@ -75,6 +77,7 @@ int run_reconstruct(int argc, char** argv) {
     args.option("log-every", 0, "K", "iterations between log rows", &log_every, Range::at_least(1));
     args.option("seed", 0, "S", "seed of the input points and the refinement's samples", &options.seed);
     args.option("threads", 0, "N", "worker threads (0: all cores)", &threads, Range::at_least(0));
+    limit_options(args, limits, {LimitKind::image, LimitKind::voxels, LimitKind::elements});
     args.flag("no-separate", "do not keep the organs apart (no exclusion term, no contact repair)", &no_separate);
     args.flag("force", "replace existing output files", &force);
     if (!args.parse(argc, argv, 2)) return 0;
@@ -92,6 +95,7 @@ int run_reconstruct(int argc, char** argv) {
       options.far_start_voxels = 0;
     }
     options.separate_organs = !no_separate;
+    options.max_voxels = limits.voxels;
     options.refine.log_every = log_path.empty() ? 0 : log_every;
 
     const std::string& input = inputs[0];
@@ -111,7 +115,7 @@ int run_reconstruct(int argc, char** argv) {
     const std::string model_file = recon::find_model(model_path);
     outputs.input(model_file);
     recon::TrainedModel model = recon::load_trained_model(model_file);
-    const geo::LabelMap label_map = geo::read_label_map(input);
+    const geo::LabelMap label_map = geo::read_label_map(input, nullptr, limits.nifti());
     const double seconds_read = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     recon::Reconstruction result = recon::reconstruct(label_map, organs, model, options, input);
     recon::ReconstructTimes times{seconds_read};
@@ -120,6 +124,7 @@ int run_reconstruct(int argc, char** argv) {
     if (!tetra_path.empty()) {
       const auto t1 = std::chrono::steady_clock::now();
       tetra::TetraOptions tetra_options;
+      tetra_options.max_elements = limits.elements;
       std::vector<geo::Mesh> meshes;
       for (const auto& o : result.organs) {
         tetra_options.names.push_back(o.name);
