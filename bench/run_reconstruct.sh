@@ -26,10 +26,10 @@ for threads in 2 1; do
 import json, sys
 s = json.load(open(sys.argv[1])); threads = sys.argv[2]; wall = float(sys.argv[3])
 o = s["organs"]
-split = {k: sum(x["seconds"][k] for x in o) for k in ("input", "network", "refinement", "checks")}
+split = {k: sum(x["seconds"][k] for x in o) for k in ("input", "network", "start_distance", "refinement", "checks")}
 net = max(x["seconds"]["network"] for x in o)
 print(f"threads {threads}: wall {wall:.2f} s | read {s['seconds']['read']:.2f} | per-organ sums: input {split['input']:.2f} "
-      f"network {split['network']:.3f} (max/organ {net*1000:.0f} ms) refinement {split['refinement']:.2f} checks {split['checks']:.2f} "
+      f"network {split['network']:.3f} (max/organ {net*1000:.0f} ms) start distance {split['start_distance']:.2f} refinement {split['refinement']:.2f} checks {split['checks']:.2f} "
       f"| contacts {s['seconds']['contacts']:.2f} | tets {s['seconds']['tets']:.2f} | fe_ready {s['fe_ready']}")
 PY
   done

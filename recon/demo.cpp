@@ -114,7 +114,7 @@ DemoPatient demo_patient(const geo::LabelMap& labels, const std::vector<OrganReq
       r.method = DemoMethod::hybrid;
       r.mesh = h.fit.mesh;
       r.iterations = h.fit.iterations;
-      r.seconds = h.seconds_input + h.seconds_network + h.seconds_refine + h.seconds_checks;
+      r.seconds = h.seconds();
       r.warnings = h.input.initial.warnings;
       measure(r, h.input.initial.mask, truth, options);
       organ.rows.push_back(std::move(r));

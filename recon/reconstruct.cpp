@@ -133,7 +133,7 @@ Reconstruction reconstruct(const geo::LabelMap& labels, const std::vector<OrganR
     t0 = Clock::now();
     o.start_distance_mm = start_distance_mm(o, template_faces, options.seed);
     choose_schedule(o, options);
-    o.seconds_checks += seconds_since(t0);
+    o.seconds_start = seconds_since(t0);
   });
 
   // 2. The fields that keep neighbours apart: each organ's shape-based interpolation of its mask

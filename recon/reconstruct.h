@@ -85,7 +85,9 @@ struct OrganReconstruction {
   RefineSchedule schedule = RefineSchedule::hot;  // fit.iterations: the iterations it ran
   FitResult fit;           // fit.mesh: the result in world mm (outward); fit.canonical
   geo::MeshReport report;  // of fit.mesh, after any contact repair
-  double seconds_input = 0, seconds_network = 0, seconds_refine = 0, seconds_checks = 0;  // checks: + start distance
+  // start: the start's distance to the data (the schedule's choice); checks: the surface checks.
+  double seconds_input = 0, seconds_network = 0, seconds_start = 0, seconds_refine = 0, seconds_checks = 0;
+  double seconds() const { return seconds_input + seconds_network + seconds_start + seconds_refine + seconds_checks; }
 };
 
 // One pair of organs that could touch, after the refinement (and after repair, when needed).

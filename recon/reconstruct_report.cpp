@@ -28,6 +28,7 @@ Json organ_json(const OrganReconstruction& o, const std::string& output) {
   Json seconds = Json::object();
   seconds["input"] = o.seconds_input;
   seconds["network"] = o.seconds_network;
+  seconds["start_distance"] = o.seconds_start;
   seconds["refinement"] = o.seconds_refine;
   seconds["checks"] = o.seconds_checks;
   j["seconds"] = seconds;

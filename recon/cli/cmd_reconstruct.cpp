@@ -35,7 +35,7 @@ void print_reconstruction(const recon::Reconstruction& r, const recon::TrainedMo
     std::printf("%-10s %5d vertices  %8.2f mL (mask %.2f)  native DSC %.4f  start %.2f mm  %d iterations (%s)  %.2f s  %s%s\n",
                 o.name.c_str(), f.vertices, f.volume_ml, f.mask_volume_ml, f.native_dsc, o.start_distance_mm,
                 o.fit.iterations, recon::schedule_name(o.schedule),
-                o.seconds_input + o.seconds_network + o.seconds_refine + o.seconds_checks, outputs[k].c_str(),
+                o.seconds(), outputs[k].c_str(),
                 o.report.fe_ready() ? "" : "  NOT FE-ready");
   }
 }

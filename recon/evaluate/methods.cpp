@@ -263,8 +263,7 @@ HybridRuns run_hybrid(const MethodSpec& method, const geo::LabelMap& labels, con
       run.mesh = o.fit.mesh;
       run.iterations = o.fit.iterations;
       run.ls_before = sphere;
-      run.seconds = o.seconds_input + o.seconds_network + o.seconds_refine + o.seconds_checks +
-                    r.seconds_contacts / static_cast<double>(r.organs.size());
+      run.seconds = o.seconds() + r.seconds_contacts / static_cast<double>(r.organs.size());
       out.runs[index[k]] = std::move(run);
     }
   } catch (const InputError& e) {

@@ -73,6 +73,7 @@ TEST_CASE("reconstruct: a patient's organs, surfaces + tets + JSON, reproducible
     CHECK(o.at("surface").at("fe_ready").as_bool());
     CHECK(o.at("surface").at("native_dsc").as_number() > 0.95);
     CHECK(o.at("seconds").at("network").as_number() > 0);
+    for (const char* part : {"input", "start_distance", "refinement", "checks"}) CHECK(o.at("seconds").at(part).as_number() > 0);
   }
   CHECK(j.at("tetra").at("tets").as_int() > 1000);
   CHECK(j.at("tetra").at("inverted").as_int() == 0);
