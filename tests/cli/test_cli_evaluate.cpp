@@ -8,11 +8,11 @@
 #include <filesystem>
 
 #include "common/file_io.h"
-#include "nn/model/model.h"
 #include "recon/hot_start.h"
 #include "tests/support/run.h"
 #include "tests/support/sanitizers.h"
 #include "tests/support/xml.h"
+#include "tests/support/untrained_model.h"
 
 namespace fs = std::filesystem;
 using namespace pm;
@@ -28,20 +28,7 @@ std::string read_text(const fs::path& p) {
 int count_lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
 
 void write_tiny_model(const std::string& path) {
-  nn::ModelConfig config;
-  config.num_organs = 4;
-  config.point_width = config.template_width = 8;
-  config.unet_widths = {8, 12, 16};
-  nn::Model<float> net(config, nn::icosphere_template(3, 3), 3);
-  recon::TrainedModelInfo info;
-  info.organs = {"bladder", "uterus", "rectum"};
-  info.base = recon::HotStartBase::ellipsoid;
-  info.points = 400;
-  info.template_level = 3;
-  info.name = "tiny-untrained";
-  info.version = "test";
-  info.provenance = "tests/cli/test_cli_evaluate.cpp";
-  recon::save_trained_model(path, net, info);
+  pm::test::write_untrained_model(path, {.template_level = 3, .points = 400, .seed = 3, .name = "tiny-untrained"});
 }
 
 }  // namespace

@@ -11,11 +11,11 @@
 
 #include "common/file_io.h"
 #include "common/json.h"
-#include "nn/model/template_hierarchy.h"
 #include "recon/hot_start.h"
 #include "tests/support/run.h"
 #include "tests/support/sanitizers.h"
 #include "tests/support/snapshot.h"
+#include "tests/support/untrained_model.h"
 
 namespace fs = std::filesystem;
 using pm::test::run_cli;
@@ -29,16 +29,7 @@ struct Folder {
     fs::create_directories(path);
     // A phantom subject and a small model.
     REQUIRE(run_cli("phantom --subjects 1 --seed 4 -o " + (path / "cohort").string()).exit_code == 0);
-    pm::nn::ModelConfig c;
-    c.point_width = c.template_width = 8;
-    c.unet_widths = {8, 12, 16};
-    pm::nn::Model<float> model(c, pm::nn::icosphere_template(4, 3), 5);
-    pm::recon::TrainedModelInfo info;
-    info.organs = {"bladder", "uterus", "rectum"};
-    info.base = pm::recon::HotStartBase::ellipsoid;
-    info.points = 512;
-    info.name = "test";
-    pm::recon::save_trained_model(model_path(), model, info);
+    pm::test::write_untrained_model(model_path(), {.template_level = 4, .points = 512, .seed = 5, .name = "test"});
   }
   ~Folder() { fs::remove_all(path); }
   std::string labels() const { return (path / "cohort/P000/labels.nii.gz").string(); }

@@ -6,7 +6,7 @@
 #include "recon/demo.h"
 #include "recon/initial_surface.h"
 #include "tests/support/sagittal.h"
-#include "nn/model/template_hierarchy.h"
+#include "tests/support/untrained_model.h"
 #include "recon/hot_start.h"
 
 #include <filesystem>
@@ -69,17 +69,8 @@ TEST_CASE("demo_patient: the per-organ rows, then the hybrid row of the patient'
   const geo::Mask mask = test::sagittal_mask(truth, 5.0, 1.0, 6.0, 1);
   geo::LabelMap labels(mask.dims, mask.voxel_to_world);
   for (std::size_t i = 0; i < mask.data.size(); ++i) labels.data[i] = mask.data[i] ? 2 : 0;
-  nn::ModelConfig c;
-  c.point_width = c.template_width = 8;
-  c.unet_widths = {8, 12, 16};
-  nn::Model<float> net(c, nn::icosphere_template(3, 3), 2);
-  recon::TrainedModelInfo info;
-  info.organs = {"bladder", "uterus", "rectum"};
-  info.base = recon::HotStartBase::ellipsoid;
-  info.points = 400;
-  info.template_level = 3;
   const std::string path = (std::filesystem::temp_directory_path() / "pelvimesh_test_demo_patient.pmw").string();
-  recon::save_trained_model(path, net, info);
+  test::write_untrained_model(path, {.template_level = 3, .points = 400, .seed = 2});
   recon::TrainedModel model = recon::load_trained_model(path);
 
   recon::DemoOptions options;

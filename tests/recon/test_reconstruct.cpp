@@ -11,28 +11,17 @@
 #include "geometry/mesh_measures.h"
 #include "geometry/metrics.h"
 #include "geometry/surface_contacts.h"
-#include "nn/model/template_hierarchy.h"
 #include "recon/phantom/phantom.h"
 #include "recon/reconstruct.h"
+#include "tests/support/untrained_model.h"
 
 using namespace pm;
 
 namespace {
 
 recon::TrainedModel small_model() {
-  nn::ModelConfig c;
-  c.num_organs = 4;
-  c.point_width = c.template_width = 8;
-  c.unet_widths = {8, 12, 16};
-  nn::Model<float> model(c, nn::icosphere_template(4, 3), 3);
-  recon::TrainedModelInfo info;
-  info.organs = {"bladder", "uterus", "rectum"};
-  info.base = recon::HotStartBase::ellipsoid;
-  info.points = 512;
-  info.name = "untrained";
-  info.version = "test";
   const std::string path = (std::filesystem::temp_directory_path() / "pelvimesh_test_reconstruct.pmw").string();
-  recon::save_trained_model(path, model, info);
+  test::write_untrained_model(path, {.template_level = 4, .points = 512, .seed = 3, .name = "untrained"});
   return recon::load_trained_model(path);
 }
 

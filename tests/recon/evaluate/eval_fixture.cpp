@@ -8,10 +8,10 @@
 #include "geometry/icosphere.h"
 #include "geometry/io/mesh_io.h"
 #include "geometry/io/nifti.h"
-#include "nn/model/model.h"
 #include "recon/hot_start.h"
 #include "recon/phantom/mri_grid.h"
 #include "recon/phantom/rasterize.h"
+#include "tests/support/untrained_model.h"
 
 namespace pm::test {
 
@@ -45,21 +45,8 @@ EvalFixture::EvalFixture(const std::string& name)
                              "labels.nii.gz,1,bladder,a.stl\n"
                              "labels.nii.gz,2,uterus,\n"
                              "labels.nii.gz,9,rectum,\n";
-  nn::ModelConfig config;
-  config.num_organs = 4;
-  config.point_width = config.template_width = 8;
-  config.unet_widths = {8, 12, 16};
-  nn::Model<float> net(config, nn::icosphere_template(3, 3), 7);
-  recon::TrainedModelInfo info;
-  info.organs = {"bladder", "uterus", "rectum"};
-  info.base = recon::HotStartBase::ellipsoid;
-  info.points = 400;
-  info.template_level = 3;
-  info.name = "tiny-untrained";
-  info.version = "test";
-  info.provenance = "tests/recon/evaluate/eval_fixture.cpp";
   model = (dir / "tiny.pmw").string();
-  recon::save_trained_model(model, net, info);
+  write_untrained_model(model, {.template_level = 3, .points = 400, .seed = 7, .name = "tiny-untrained"});
 }
 
 EvalFixture::~EvalFixture() { fs::remove_all(dir); }
