@@ -78,6 +78,10 @@ std::vector<int> components_from_uses(const std::vector<EdgeUse>& uses, int nf) 
   return label;
 }
 
+void check_relative_area(double relative_area) {
+  if (!(relative_area >= 0.0)) throw InputError("degenerate_faces: relative_area must be >= 0");
+}
+
 // Faces with a repeated corner or an area at most relative_area x h^2 (h: the mean edge length).
 std::vector<int> degenerate_faces_at(const Mesh& mesh, const Eigen::VectorXd& area, double relative_area, double h) {
   const double threshold = relative_area * h * h;
@@ -93,7 +97,7 @@ std::vector<int> degenerate_faces_at(const Mesh& mesh, const Eigen::VectorXd& ar
 }  // namespace
 
 std::vector<int> degenerate_faces(const Mesh& mesh, double relative_area) {
-  if (!(relative_area >= 0.0)) throw InputError("degenerate_faces: relative_area must be >= 0");
+  check_relative_area(relative_area);
   const Eigen::VectorXd area = face_areas(mesh);  // validates indices
   return degenerate_faces_at(mesh, area, relative_area, mean_edge_length(mesh));
 }
@@ -128,7 +132,7 @@ MeshReport check_mesh(const Mesh& mesh, const MeshCheckOptions& options) {
   r.num_vertices = nv;
   r.num_faces = nf;
 
-  if (!(options.degenerate_relative_area >= 0.0)) throw InputError("degenerate_faces: relative_area must be >= 0");
+  check_relative_area(options.degenerate_relative_area);
   std::vector<EdgeUse> uses;
   std::vector<std::array<int, 2>> directed;
   uses.reserve(static_cast<std::size_t>(nf) * 3);

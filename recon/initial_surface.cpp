@@ -73,14 +73,15 @@ Kept keep_near_components(const geo::Components& parts, double gap_mm) {
   return kept;
 }
 
-// Marching cubes on the mask or on its slice interpolation; inner shells (a background pocket
-// touching the outside only diagonally) are dropped, keeping the outer surface.
-// The surface of `mask` (its largest component) and that surface's genus (-1: not closed or not
-// manifold), checked once.
+// An extracted surface and its genus (-1: not closed or not manifold), from one check_mesh.
 struct Extracted {
   geo::Mesh mesh;
   int genus = -1;
 };
+
+// Marching cubes on the mask or on its slice interpolation; inner shells (a background pocket
+// touching the outside only diagonally) are dropped, keeping the outer surface (the largest
+// component).
 Extracted extract(const geo::Mask& mask, const std::string& source, const InitialSurfaceOptions& options) {
   geo::Mesh mesh;
   if (options.method == SurfaceMethod::marching_cubes) {
