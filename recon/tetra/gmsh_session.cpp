@@ -5,13 +5,14 @@
 
 #include <Eigen/Geometry>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <mutex>
 #include <sstream>
-#include <unistd.h>
 
 #include "common/error.h"
 
@@ -57,9 +58,9 @@ std::string logged_errors(const std::vector<std::string>& log) {
   return out;
 }
 
-// Runs `body` under the mutex in a fresh model; maps Gmsh's std::string errors to InputError.
-void run_in_model(const std::string& what, bool verbose, const std::function<void()>& body) {
-  std::lock_guard<std::mutex> lock(gmsh_mutex());
+// Runs `body` in a fresh model; maps Gmsh's std::string errors to InputError. The caller holds
+// gmsh_mutex().
+void run_in_model_held(const std::string& what, bool verbose, const std::function<void()>& body) {
   initialise_once();
   gmsh::option::setNumber("General.Terminal", verbose ? 1 : 0);
   gmsh::logger::start();
@@ -89,6 +90,12 @@ void run_in_model(const std::string& what, bool verbose, const std::function<voi
     if (reason.empty()) reason = "unknown error";
     throw InputError("gmsh: " + what + ": " + reason);
   }
+}
+
+// The same under the mutex.
+void run_in_model(const std::string& what, bool verbose, const std::function<void()>& body) {
+  std::lock_guard<std::mutex> lock(gmsh_mutex());
+  run_in_model_held(what, verbose, body);
 }
 
 // A temporary path next to `path` with the same extension (Gmsh picks the format by it).
@@ -131,24 +138,22 @@ void orient(const geo::MatX3d& V, Eigen::Ref<MatX4i::RowXpr> t) {
   if (a.dot(b.cross(c)) < 0) std::swap(t(2), t(3));
 }
 
-}  // namespace
-
-TetMesh gmsh_mesh_volumes(const std::vector<geo::Mesh>& surfaces, const GmshMeshOptions& options) {
-  if (surfaces.empty()) throw InputError("tetrahedralize: no surface given");
+void check_mesh_options(const GmshMeshOptions& options) {
   if (options.algorithm_3d != 1 && options.algorithm_3d != 10)
     throw InputError("tetrahedralize: algorithm must be 1 (Delaunay) or 10 (HXT)");
   if (!(options.element_size >= 0.0)) throw InputError("tetrahedralize: element size must be >= 0");
   if (options.max_delaunay_iterations < 0) throw InputError("tetrahedralize: the Delaunay iteration cap must be >= 0");
   if (!(options.optimize_threshold >= 0.0 && options.optimize_threshold <= 1.0) || options.extra_passes < 0)
     throw InputError("tetrahedralize: optimise threshold must be in [0, 1] and extra passes >= 0");
+}
+
+// One surface's volume in a fresh model; the caller holds gmsh_mutex().
+TetMesh mesh_one_held(const geo::Mesh& surface, const GmshMeshOptions& options) {
   TetMesh out;
-  run_in_model("tetrahedralize", options.verbose, [&] {
-    add_surfaces(surfaces);
-    std::vector<int> volumes;
-    for (std::size_t s = 0; s < surfaces.size(); ++s) {
-      const int loop = gmsh::model::geo::addSurfaceLoop({static_cast<int>(s) + 1});
-      volumes.push_back(gmsh::model::geo::addVolume({loop}));
-    }
+  run_in_model_held("tetrahedralize", options.verbose, [&] {
+    add_surfaces({surface});
+    const int loop = gmsh::model::geo::addSurfaceLoop({1});
+    const int volume = gmsh::model::geo::addVolume({loop});
     gmsh::model::geo::synchronize();
     gmsh::option::setNumber("Mesh.Algorithm3D", options.algorithm_3d);
     if (options.element_size > 0.0) gmsh::option::setNumber("Mesh.MeshSizeMax", options.element_size);
@@ -170,8 +175,6 @@ TetMesh gmsh_mesh_volumes(const std::vector<geo::Mesh>& surfaces, const GmshMesh
     std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return node_tags[a] < node_tags[b]; });
     // Unique tags, ascending -> row index.
     std::vector<std::size_t> sorted_tags;
-    std::vector<std::size_t> row_of;
-    out.V.resize(0, 3);
     std::vector<double> xyz;
     for (std::size_t i : order) {
       if (!sorted_tags.empty() && sorted_tags.back() == node_tags[i]) continue;
@@ -186,24 +189,32 @@ TetMesh gmsh_mesh_volumes(const std::vector<geo::Mesh>& surfaces, const GmshMesh
       PELVIMESH_ASSERT(it != sorted_tags.end() && *it == tag);
       return static_cast<int>(it - sorted_tags.begin());
     };
-    std::vector<int> tets, region;
-    for (std::size_t r = 0; r < volumes.size(); ++r) {
-      std::vector<std::size_t> element_tags, element_nodes;
-      gmsh::model::mesh::getElementsByType(4, element_tags, element_nodes, volumes[r]);
-      for (std::size_t e = 0; e < element_tags.size(); ++e) {
-        for (int k = 0; k < 4; ++k) tets.push_back(row(element_nodes[4 * e + k]));
-        region.push_back(static_cast<int>(r));
-      }
-    }
-    out.T.resize(static_cast<Eigen::Index>(region.size()), 4);
+    std::vector<std::size_t> element_tags, element_nodes;
+    gmsh::model::mesh::getElementsByType(4, element_tags, element_nodes, volume);
+    out.T.resize(static_cast<Eigen::Index>(element_tags.size()), 4);
     for (Eigen::Index t = 0; t < out.T.rows(); ++t) {
-      for (int k = 0; k < 4; ++k) out.T(t, k) = tets[4 * t + k];
+      for (int k = 0; k < 4; ++k) out.T(t, k) = row(element_nodes[4 * t + k]);
       orient(out.V, out.T.row(t));
     }
-    out.region = std::move(region);
+    out.region.assign(static_cast<std::size_t>(out.T.rows()), 0);
   });
   if (out.T.rows() == 0) throw InputError("gmsh: tetrahedralize: no tetrahedron was generated");
   return out;
+}
+
+}  // namespace
+
+std::vector<TetMesh> gmsh_mesh_each(const std::vector<geo::Mesh>& surfaces, const GmshMeshOptions& options) {
+  if (surfaces.empty()) throw InputError("tetrahedralize: no surface given");
+  check_mesh_options(options);
+  std::vector<TetMesh> out(surfaces.size());
+  std::lock_guard<std::mutex> lock(gmsh_mutex());
+  for (std::size_t s = 0; s < surfaces.size(); ++s) out[s] = mesh_one_held(surfaces[s], options);
+  return out;
+}
+
+TetMesh gmsh_mesh_volumes(const std::vector<geo::Mesh>& surfaces, const GmshMeshOptions& options) {
+  return merge_regions(gmsh_mesh_each(surfaces, options));
 }
 
 namespace {

@@ -32,9 +32,17 @@ struct GmshMeshOptions {
   bool verbose = false;
 };
 
-// Meshes the volume inside each closed surface (each its own discrete surface, surface loop and
-// volume, in order), Delaunay/HXT 3D plus Gmsh's default optimiser (when options.optimize). The surfaces must already be
-// valid (tet_mesh.h checks them). Returns V, T (positively oriented) and region; not region_names.
+// Meshes the volume inside each closed surface, each alone in a fresh model (a discrete surface,
+// its surface loop and volume), Delaunay/HXT 3D plus Gmsh's default optimiser (when
+// options.optimize). The surfaces must already be valid (tet_mesh.h checks them). Returns one
+// mesh per surface, in order: V, T (positively oriented), region all 0; not region_names. A
+// surface Gmsh cannot mesh throws InputError. One after the other: Gmsh is one per process and
+// not thread-safe. (Meshing them side by side in forked processes was measured: faster in
+// `pelvimesh tetra`, slower in reconstruct, where the children's copy-on-write page faults cost
+// more than the second core saved; docs/reconstruct.md.)
+std::vector<TetMesh> gmsh_mesh_each(const std::vector<geo::Mesh>& surfaces, const GmshMeshOptions& options);
+
+// gmsh_mesh_each's meshes as one (merge_regions: region s is surface s).
 TetMesh gmsh_mesh_volumes(const std::vector<geo::Mesh>& surfaces, const GmshMeshOptions& options);
 
 // Writes `mesh` as a Gmsh .msh file (version 41 -> 4.1, 22 -> 2.2; InputError otherwise): one

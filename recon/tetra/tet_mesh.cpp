@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "common/parallel.h"
 #include "geometry/io/mesh_io.h"
 #include "geometry/mesh_checks.h"
 #include "geometry/mesh_measures.h"
@@ -88,6 +89,23 @@ void check_work(const std::vector<geo::Mesh>& surfaces, const TetraOptions& opti
   check_limit(tets, options.max_elements, limit_elements, what, "tetrahedra");
 }
 
+// One report for the organs improved separately: counts added, the lowest SICN before and after,
+// the most rounds any organ took.
+TetImproveStats combine(const std::vector<TetImproveStats>& parts) {
+  TetImproveStats out;
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    const TetImproveStats& p = parts[i];
+    out.rounds = std::max(out.rounds, p.rounds);
+    out.flips_23 += p.flips_23;
+    out.edge_removals += p.edge_removals;
+    out.nodes_moved += p.nodes_moved;
+    out.nodes_inserted += p.nodes_inserted;
+    out.sicn_min_before = i == 0 ? p.sicn_min_before : std::min(out.sicn_min_before, p.sicn_min_before);
+    out.sicn_min_after = i == 0 ? p.sicn_min_after : std::min(out.sicn_min_after, p.sicn_min_after);
+  }
+  return out;
+}
+
 }  // namespace
 
 double estimated_tets(const geo::Mesh& surface, double h) {
@@ -123,6 +141,24 @@ void check_surfaces_for_meshing(const std::vector<geo::Mesh>& surfaces, const st
   check_no_cross_intersections(surfaces, names);
 }
 
+TetMesh merge_regions(const std::vector<TetMesh>& parts) {
+  Eigen::Index nodes = 0, tets = 0;
+  for (const TetMesh& p : parts) nodes += p.V.rows(), tets += p.T.rows();
+  TetMesh out;
+  out.V.resize(nodes, 3);
+  out.T.resize(tets, 4);
+  out.region.reserve(static_cast<std::size_t>(tets));
+  Eigen::Index v0 = 0, t0 = 0;
+  for (std::size_t r = 0; r < parts.size(); ++r) {
+    const TetMesh& p = parts[r];
+    out.V.middleRows(v0, p.V.rows()) = p.V;
+    out.T.middleRows(t0, p.T.rows()) = p.T.array() + static_cast<int>(v0);
+    out.region.insert(out.region.end(), static_cast<std::size_t>(p.T.rows()), static_cast<int>(r));
+    v0 += p.V.rows(), t0 += p.T.rows();
+  }
+  return out;
+}
+
 TetMesh tetrahedralize(const std::vector<geo::Mesh>& input, const TetraOptions& options, TetraLog* log) {
   if (!options.names.empty() && options.names.size() != input.size())
     throw InputError("tetrahedralize: " + std::to_string(options.names.size()) + " names for " +
@@ -138,8 +174,10 @@ TetMesh tetrahedralize(const std::vector<geo::Mesh>& input, const TetraOptions& 
   check_work(surfaces, options);
   if (options.prepare_surfaces) {
     out_log.surfaces.resize(surfaces.size());
-    for (std::size_t s = 0; s < surfaces.size(); ++s)
-      surfaces[s] = prepare_surface(input[s], options.surface_prep, &out_log.surfaces[s]);
+    pm::parallel_for(static_cast<std::ptrdiff_t>(surfaces.size()), 1, [&](std::ptrdiff_t begin, std::ptrdiff_t end) {
+      for (std::ptrdiff_t s = begin; s < end; ++s)
+        surfaces[s] = prepare_surface(input[s], options.surface_prep, &out_log.surfaces[s]);
+    });
     try {
       // Each prepared surface is the input or FE-ready (prepare_surface): only the pairs are left.
       check_no_cross_intersections(surfaces, options.names);
@@ -160,13 +198,19 @@ TetMesh tetrahedralize(const std::vector<geo::Mesh>& input, const TetraOptions& 
   g.extra_passes = options.extra_passes;
   g.max_delaunay_iterations = options.max_delaunay_iterations;
   t0 = Clock::now();
-  TetMesh mesh = gmsh_mesh_volumes(surfaces, g);
+  std::vector<TetMesh> parts = gmsh_mesh_each(surfaces, g);
   out_log.seconds_gmsh = since(t0);
   if (options.improve) {
+    // Organ by organ (they share no node), side by side.
     t0 = Clock::now();
-    out_log.improve = improve_tets(mesh, options.tet_improve);
+    std::vector<TetImproveStats> stats(parts.size());
+    pm::parallel_for(static_cast<std::ptrdiff_t>(parts.size()), 1, [&](std::ptrdiff_t begin, std::ptrdiff_t end) {
+      for (std::ptrdiff_t s = begin; s < end; ++s) stats[s] = improve_tets(parts[s], options.tet_improve);
+    });
+    out_log.improve = combine(stats);
     out_log.seconds_improve = since(t0);
   }
+  TetMesh mesh = merge_regions(parts);
   for (std::size_t s = 0; s < input.size(); ++s)
     mesh.region_names.push_back(s < options.names.size() ? options.names[s] : "organ_" + std::to_string(s + 1));
   return mesh;

@@ -36,6 +36,10 @@ struct TetMesh {
   std::vector<std::string> region_names;
 };
 
+// The meshes as one: nodes and tets concatenated in order, region r of the result = mesh r (each
+// mesh's own regions are dropped); no region_names.
+TetMesh merge_regions(const std::vector<TetMesh>& parts);
+
 enum class TetAlgorithm { delaunay = 1, hxt = 10 };
 
 struct TetraOptions {

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "common/parallel.h"
 #include "common/rng.h"
 #include "geometry/icosphere.h"
 #include "geometry/io/mesh_io.h"
@@ -229,6 +230,66 @@ TEST_CASE("tetrahedralize: multi-organ model, one region per surface; overlappin
   const std::string msg = error_of([&] { tetrahedralize({a, c}, options); });
   INFO(msg);
   CHECK(msg.find("bladder and rectum intersect") != std::string::npos);
+}
+
+TEST_CASE("tetrahedralize: organs meshed and improved one by one, side by side: each region is the organ's own mesh, whatever the thread count") {
+  const geo::Mesh a = sphere(3, 5.0, {0, 0, 0}), b = sphere(2, 4.0, {12, 0, 0}), c = sphere(2, 3.0, {0, 11, 0});
+  TetraOptions options;
+  options.names = {"a", "b", "c"};
+  TetraLog log2;
+  TetMesh two;
+  {
+    ThreadLimit limit(2);
+    two = tetrahedralize({a, b, c}, options, &log2);
+  }
+  TetMesh one;
+  {
+    ThreadLimit limit(1);
+    one = tetrahedralize({a, b, c}, options);
+  }
+  CHECK(one.V == two.V);
+  CHECK(one.T == two.T);
+  CHECK(one.region == two.region);
+  // Region r holds exactly what meshing surface r alone gives, shifted by the nodes before it.
+  TetraOptions alone;
+  Eigen::Index node0 = 0, tet0 = 0;
+  int sicn_rounds = 0;
+  for (int r = 0; r < 3; ++r) {
+    TetraLog log;
+    const TetMesh m = tetrahedralize({std::vector<geo::Mesh>{a, b, c}[static_cast<std::size_t>(r)]}, alone, &log);
+    sicn_rounds = std::max(sicn_rounds, log.improve.rounds);
+    REQUIRE(tet0 + m.T.rows() <= two.T.rows());
+    CHECK(two.V.middleRows(node0, m.V.rows()) == m.V);
+    CHECK(MatX4i(two.T.middleRows(tet0, m.T.rows()).array() - static_cast<int>(node0)) == m.T);
+    CHECK(std::count(two.region.begin() + tet0, two.region.begin() + tet0 + m.T.rows(), r) == m.T.rows());
+    node0 += m.V.rows(), tet0 += m.T.rows();
+  }
+  CHECK(node0 == two.V.rows());
+  CHECK(tet0 == two.T.rows());
+  CHECK(log2.improve.rounds == sicn_rounds);
+  CHECK(log2.improve.sicn_min_after >= log2.improve.sicn_min_before);
+}
+
+TEST_CASE("merge_regions: nodes and tets concatenated, indices shifted, one region per part") {
+  TetMesh p, q;
+  p.V = geo::MatX3d::Random(4, 3);
+  p.T.resize(1, 4);
+  p.T << 0, 1, 2, 3;
+  p.region = {5};
+  q.V = geo::MatX3d::Random(5, 3);
+  q.T.resize(2, 4);
+  q.T << 0, 1, 2, 3, 1, 2, 3, 4;
+  q.region = {0, 0};
+  const TetMesh m = merge_regions({p, q});
+  REQUIRE(m.V.rows() == 9);
+  CHECK(m.V.topRows(4) == p.V);
+  CHECK(m.V.bottomRows(5) == q.V);
+  REQUIRE(m.T.rows() == 3);
+  CHECK(m.T.row(0) == p.T.row(0));
+  CHECK(m.T(1, 0) == 4);
+  CHECK(m.T(2, 3) == 8);
+  CHECK(m.region == std::vector<int>{0, 1, 1});
+  CHECK(merge_regions({}).T.rows() == 0);
 }
 
 TEST_CASE("msh output 4.1 and 2.2, atomic") {
