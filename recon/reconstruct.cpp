@@ -37,11 +37,13 @@ geo::BoundingBox mask_box(const geo::Mask& mask, double pad) {
   return box;
 }
 
-// body(i) for i in [0, n), one organ per task.
+// body(i) for i in [0, n), one organ per task. Each organ is isolated: a thread waiting inside
+// it (at the end of a nested parallel loop) does not start another organ on its stack, which would
+// make the first organ wait for the second and count its time.
 template <class F>
 void for_each_organ(int n, F&& body) {
   pm::parallel_for(n, 1, [&](std::ptrdiff_t begin, std::ptrdiff_t end) {
-    for (std::ptrdiff_t i = begin; i < end; ++i) body(static_cast<int>(i));
+    for (std::ptrdiff_t i = begin; i < end; ++i) pm::isolate([&] { body(static_cast<int>(i)); });
   });
 }
 
@@ -113,24 +115,31 @@ Reconstruction reconstruct(const geo::LabelMap& labels, const std::vector<OrganR
   Reconstruction out;
   out.organs.resize(static_cast<std::size_t>(n));
 
-  // 1. Inputs and the network's hot starts, organ by organ in parallel; how far each start is
-  //    from its data, and so its refinement's budget.
+  // 1. Inputs, organ by organ in parallel; the network's hot starts one organ after the other on
+  //    this thread (each pass is parallel inside, and the passes reuse one another's memory: a
+  //    pass on fresh memory costs 6x a warm one, mostly page faults, docs/reconstruct.md); how far
+  //    each start is from its data, and so its refinement's budget.
   const geo::MatX3i template_faces = geo::icosphere(model.template_level).F;
   for_each_organ(n, [&](int i) {
     OrganReconstruction& o = out.organs[static_cast<std::size_t>(i)];
     o.name = organs[static_cast<std::size_t>(i)].name;
     o.label = organs[static_cast<std::size_t>(i)].label;
-    auto t0 = Clock::now();
+    const auto t0 = Clock::now();
     OrganInputOptions input_options = model.input_options(options.seed);
     input_options.surface.max_voxels = options.max_voxels;
     o.input = make_organ_input(labels, o.label, source, input_options);
     o.seconds_input = seconds_since(t0);
-    t0 = Clock::now();
+  });
+  for (OrganReconstruction& o : out.organs) {
+    const auto t0 = Clock::now();
     o.slot = organ_slot(model, o.name);
     o.known = o.slot != unknown_slot(model);
     o.start = predict_canonical(model, o.input, o.slot);
     o.seconds_network = seconds_since(t0);
-    t0 = Clock::now();
+  }
+  for_each_organ(n, [&](int i) {
+    OrganReconstruction& o = out.organs[static_cast<std::size_t>(i)];
+    const auto t0 = Clock::now();
     o.start_distance_mm = start_distance_mm(o, template_faces, options.seed);
     choose_schedule(o, options);
     o.seconds_start = seconds_since(t0);
