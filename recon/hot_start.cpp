@@ -7,6 +7,7 @@
 
 #include "common/error.h"
 #include "common/hash.h"
+#include "geometry/ray_cast.h"
 #include "nn/model/model_file.h"
 #include "recon/template_start.h"
 
@@ -48,11 +49,19 @@ int parse_int(const std::string& path, const std::string& key, const std::string
 
 }  // namespace
 
-const char* base_name(HotStartBase base) { return base == HotStartBase::sphere ? "sphere" : "ellipsoid"; }
+const char* base_name(HotStartBase base) {
+  switch (base) {
+    case HotStartBase::sphere: return "sphere";
+    case HotStartBase::ellipsoid: return "ellipsoid";
+    case HotStartBase::cast: return "cast";
+  }
+  return "?";
+}
 
 HotStartBase parse_base(const std::string& text) {
   if (text == "sphere") return HotStartBase::sphere;
   if (text == "ellipsoid") return HotStartBase::ellipsoid;
+  if (text == "cast") return HotStartBase::cast;
   throw InputError("hot-start base: expected sphere or ellipsoid, got '" + text + "'");
 }
 
@@ -139,7 +148,25 @@ int organ_slot(const TrainedModel& model, const std::string& organ_name) {
 }
 
 geo::MatX3d base_vertices(HotStartBase base, const geo::MatX3d& sphere, const geo::MatX3d& input_points) {
+  if (base == HotStartBase::cast) throw InputError("hot start: the cast base needs the organ's initial surface");
   return base == HotStartBase::sphere ? sphere : ellipsoid_start(sphere, input_points);
+}
+
+geo::MatX3d cast_onto(const geo::MatX3d& start, const geo::Mesh& surface, const Eigen::Vector3d& origin) {
+  const geo::MatX3d directions = start.rowwise() - origin.transpose();
+  const std::vector<double> t = geo::last_crossings(surface, origin, directions);
+  geo::MatX3d out = start;
+  for (Eigen::Index i = 0; i < out.rows(); ++i)
+    if (t[static_cast<std::size_t>(i)] > 0)
+      out.row(i) = origin.transpose() + t[static_cast<std::size_t>(i)] * directions.row(i).normalized();
+  return out;
+}
+
+geo::MatX3d base_vertices(HotStartBase base, const geo::MatX3d& sphere, const OrganInput& input) {
+  if (base != HotStartBase::cast) return base_vertices(base, sphere, input.points);
+  const geo::Mesh initial{input.frame.to_canonical(input.initial.mesh.V), input.initial.mesh.F};
+  const Eigen::Vector3d centroid = input.points.colwise().mean().transpose();
+  return cast_onto(ellipsoid_start(sphere, input.points), initial, centroid);
 }
 
 nn::Batch organ_batch(const OrganInput& input, int slot) {
@@ -165,7 +192,7 @@ geo::MatX3d predict_canonical(TrainedModel& model, const OrganInput& input, int 
   nn::Model<float>& net = *model.model;
   const nn::Batch batch = organ_batch(input, slot);
   const nn::BatchStructure structure = nn::prepare_batch(batch, net.config().k, net.config().cells_per_axis);
-  const geo::MatX3d base = base_vertices(model.base, net.hierarchy().levels.front().V, input.points);
+  const geo::MatX3d base = base_vertices(model.base, net.hierarchy().levels.front().V, input);
   ad::Tape<float> tape;
   ad::NoGradGuard no_grad(tape);
   return predicted_vertices(net, tape, batch, structure, base).value().cast<double>();

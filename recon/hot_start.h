@@ -29,7 +29,12 @@ namespace pm::recon {
 //   sphere     the unit icosphere (the paper)
 //   ellipsoid  the icosphere stretched along the principal axes of the input points
 //              (ellipsoid_start, recon/template_start.h), the same start as the cold fit's
-enum class HotStartBase { sphere, ellipsoid };
+//   cast       that ellipsoid with each vertex moved along the ray from the input points'
+//              centroid to the ray's last crossing of the initial surface (geo::last_crossings;
+//              a vertex whose ray misses keeps its place): on the organ's surface wherever the
+//              organ is star-shaped about its centroid (docs/training.md: 2.4-3x closer to the
+//              truth than the bundled network's output on the phantoms, 3-10x on real organs)
+enum class HotStartBase { sphere, ellipsoid, cast };
 const char* base_name(HotStartBase base);
 HotStartBase parse_base(const std::string& text);  // InputError naming the text
 
@@ -71,8 +76,13 @@ TrainedModel load_trained_model(const std::string& path);
 int organ_slot(const TrainedModel& model, const std::string& organ_name);
 inline int unknown_slot(const TrainedModel& model) { return static_cast<int>(model.organs.size()); }
 
-// The base shape for `input_points` (#N x 3, canonical), #V x 3 in template order.
+// The base shape for `input_points` (#N x 3, canonical), #V x 3 in template order: sphere or
+// ellipsoid (cast needs the surface: InputError).
 geo::MatX3d base_vertices(HotStartBase base, const geo::MatX3d& sphere, const geo::MatX3d& input_points);
+// Any base for one organ's input (cast: onto input.initial.mesh, in the canonical frame).
+geo::MatX3d base_vertices(HotStartBase base, const geo::MatX3d& sphere, const OrganInput& input);
+// `start` (#V x 3, canonical) cast from `origin` onto `surface` (canonical): see HotStartBase.
+geo::MatX3d cast_onto(const geo::MatX3d& start, const geo::Mesh& surface, const Eigen::Vector3d& origin);
 
 // One organ as a network batch (one cloud, organ slot `slot`).
 nn::Batch organ_batch(const OrganInput& input, int slot);

@@ -33,10 +33,13 @@ struct SampleData {
   geo::MatX3d points, normals, label;  // label: the pseudo-label in world mm
   ad::Matrix<float> target_points, target_normals;
   geo::CanonicalFrame frame;
+  geo::MatX3d cast;  // the cast base (HotStartBase::cast only; it needs the initial surface)
 };
 
-SampleData sample_data(const OrganInput& input, const geo::MatX3d& label_world, int variant, const SampleOptions& options) {
+SampleData sample_data(const OrganInput& input, const geo::MatX3d& label_world, int variant, const geo::MatX3d& sphere,
+                       const SampleOptions& options) {
   SampleData d;
+  if (options.base == HotStartBase::cast) d.cast = base_vertices(options.base, sphere, input);
   d.variant = variant;
   d.points = input.points;
   d.normals = input.normals;
@@ -58,7 +61,7 @@ Sample make_sample(const SampleData& d, const geo::MatX3d& sphere, const SampleO
   s.batch.cloud_offsets = {0, static_cast<int>(d.points.rows())};
   s.batch.organ = {0};
   s.structure = nn::prepare_batch(s.batch, options.k, options.cells_per_axis);
-  s.base = base_vertices(options.base, sphere, d.points);
+  s.base = options.base == HotStartBase::cast ? d.cast : base_vertices(options.base, sphere, d.points);
   s.label = d.frame.to_canonical(d.label);
   s.frame = d.frame;
   s.target = std::make_shared<const optim::Target>(d.target_points, d.target_normals);
@@ -76,6 +79,7 @@ std::string variant_key(const std::string& pseudo_key, const std::string& id, in
   h.add(static_cast<std::uint64_t>(o.input.seed));
   h.add(o.pseudo.fit.target_points);
   h.add(static_cast<std::uint64_t>(o.pseudo.fit.seed));
+  if (o.base == HotStartBase::cast) h.add(std::string("base cast"));  // the data then hold it; others' keys unchanged
   if (v == 0) return h.hex();
   h.add(id);
   h.add(v);
@@ -113,6 +117,7 @@ void store_variant(const std::string& path, const SampleData* d) {
     tensors.emplace_back("label", d->label);
     tensors.emplace_back("target_points", d->target_points.cast<double>());
     tensors.emplace_back("target_normals", d->target_normals.cast<double>());
+    if (d->cast.rows() > 0) tensors.emplace_back("cast", d->cast);
   }
   std::vector<const ad::Parameter<double>*> views;
   for (const auto& t : tensors) views.push_back(&t);
@@ -150,6 +155,7 @@ CachedVariant load_variant(const std::string& path) {
     d.label = get("label");
     d.target_points = get("target_points").cast<float>();
     d.target_normals = get("target_normals").cast<float>();
+    if (by_name.count("cast")) d.cast = get("cast");
     out.found = true;
     return out;
   } catch (const InputError&) {
@@ -216,7 +222,7 @@ PreparedSet prepare_samples(const TrainingSet& set, const std::vector<int>& case
           data.push_back(std::move(cached[0].data));
         } else {
           PELVIMESH_ASSERT(label->frame.center == input->frame.center && label->frame.scale == input->frame.scale);
-          data.push_back(sample_data(*input, pseudo_world, 0, options));
+          data.push_back(sample_data(*input, pseudo_world, 0, sphere, options));
           if (cache) store_variant(paths[0], &data.back());
         }
         input.reset();
@@ -240,7 +246,7 @@ PreparedSet prepare_samples(const TrainingSet& set, const std::vector<int>& case
               OrganInputOptions io = options.input;
               io.seed = options.input.seed + static_cast<std::uint64_t>(v);
               const OrganInput in = make_organ_input(augmented, 1, c.id + " (augmented)", io);
-              data.push_back(sample_data(in, augmented_vertices(a, pseudo_world), v, options));
+              data.push_back(sample_data(in, augmented_vertices(a, pseudo_world), v, sphere, options));
               if (cache) store_variant(paths[static_cast<std::size_t>(v)], &data.back());
             } catch (const InputError&) {
               ++skipped_here;

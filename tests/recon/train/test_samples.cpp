@@ -6,6 +6,7 @@
 
 #include <Eigen/Geometry>
 
+#include "common/error.h"
 #include "geometry/icosphere.h"
 #include "geometry/io/mesh_io.h"
 #include "geometry/io/nifti.h"
@@ -179,4 +180,35 @@ TEST_CASE("samples: truth labels are the pseudo-label moved onto the (augmented)
   CHECK((own.label - pseudo.samples[0].label).rowwise().norm().maxCoeff() * (1 / own.frame.scale) < 3.0);
   CHECK(truth.samples[1].batch.points == pseudo.samples[1].batch.points);  // same inputs
   CHECK(truth.samples[1].label != pseudo.samples[1].label);
+}
+
+TEST_CASE("samples: the cast base is inference's, cached with the sample, on the initial surface, closer than the ellipsoid") {
+  const test::SyntheticSet s = test::synthetic_set("samples_cast", 2, 1);
+  const train::TrainingSet set = train::read_training_set(s.csv);
+  const geo::IcosphereHierarchy ico = geo::icosphere_hierarchy(3);
+  const geo::Mesh& sphere = ico.levels[3];
+  train::SampleOptions options = quick_samples((fs::path(s.dir) / "cache").string());
+  options.augment.variants = 1;
+  const train::PreparedSet ellipsoid = train::prepare_samples(set, {1}, {1}, sphere.V, sphere.F, options);
+  options.base = recon::HotStartBase::cast;
+  const train::PreparedSet p = train::prepare_samples(set, {1}, {1}, sphere.V, sphere.F, options);
+  CHECK(p.samples_cached == 0);  // another key than the ellipsoid's samples
+  REQUIRE(p.samples.size() == 2);
+  const train::TrainingCase& c = set.cases[1];
+  recon::TrainedModel tm;
+  tm.points = options.input.points;
+  const recon::OrganInput input = recon::make_organ_input(geo::read_label_map(c.mask), c.label, c.mask, tm.input_options());
+  const geo::MatX3d base = recon::base_vertices(recon::HotStartBase::cast, sphere.V, input);
+  CHECK(p.samples[0].base == base);
+  CHECK_THROWS_AS(recon::base_vertices(recon::HotStartBase::cast, sphere.V, input.points), InputError);
+  // On the initial surface (canonical units), and closer to it than the ellipsoid it was cast from.
+  const geo::SurfaceDistance initial(input.frame.to_canonical(input.initial.mesh.V), input.initial.mesh.F);
+  CHECK(initial.distances(base).maxCoeff() < 1e-9);
+  CHECK(initial.distances(ellipsoid.samples[0].base).mean() > 0.01);
+  // From the cache: the same base, for the own mask and the augmented variant.
+  const train::PreparedSet again = train::prepare_samples(set, {1}, {1}, sphere.V, sphere.F, options);
+  CHECK(again.samples_cached == 1);
+  REQUIRE(again.samples.size() == 2);
+  for (std::size_t i = 0; i < 2; ++i) CHECK(again.samples[i].base == p.samples[i].base);
+  CHECK(p.samples[1].base != p.samples[0].base);
 }
