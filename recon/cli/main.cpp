@@ -24,7 +24,8 @@ void print_help() {
 // ~60 MB of tape (~15 000 pages). Freed memory is kept for reuse instead (blocks up to 32 MiB,
 // the largest mmap threshold glibc accepts, come from the heap; its free top is trimmed only
 // above 1 GiB). Measured on reconstruct (docs/reconstruct.md): the first organ's input and
-// forward pass 20-30 % faster. The peak memory is the same; the process keeps it until it ends.
+// forward pass 20-30 % faster. The process keeps the memory until it ends (reconstruct's peak:
+// 171 -> 179 MB with 1 thread, docs/reconstruct.md).
 void keep_freed_memory() {
 #if defined(__GLIBC__)
   mallopt(M_MMAP_THRESHOLD, 32 << 20);
