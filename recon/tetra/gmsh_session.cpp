@@ -58,9 +58,9 @@ std::string logged_errors(const std::vector<std::string>& log) {
   return out;
 }
 
-// Runs `body` in a fresh model; maps Gmsh's std::string errors to InputError. The caller holds
-// gmsh_mutex().
-void run_in_model_held(const std::string& what, bool verbose, const std::function<void()>& body) {
+// Runs `body` under the mutex in a fresh model; maps Gmsh's std::string errors to InputError.
+void run_in_model(const std::string& what, bool verbose, const std::function<void()>& body) {
+  std::lock_guard<std::mutex> lock(gmsh_mutex());
   initialise_once();
   gmsh::option::setNumber("General.Terminal", verbose ? 1 : 0);
   gmsh::logger::start();
@@ -90,12 +90,6 @@ void run_in_model_held(const std::string& what, bool verbose, const std::functio
     if (reason.empty()) reason = "unknown error";
     throw InputError("gmsh: " + what + ": " + reason);
   }
-}
-
-// The same under the mutex.
-void run_in_model(const std::string& what, bool verbose, const std::function<void()>& body) {
-  std::lock_guard<std::mutex> lock(gmsh_mutex());
-  run_in_model_held(what, verbose, body);
 }
 
 // A temporary path next to `path` with the same extension (Gmsh picks the format by it).
@@ -147,10 +141,10 @@ void check_mesh_options(const GmshMeshOptions& options) {
     throw InputError("tetrahedralize: optimise threshold must be in [0, 1] and extra passes >= 0");
 }
 
-// One surface's volume in a fresh model; the caller holds gmsh_mutex().
-TetMesh mesh_one_held(const geo::Mesh& surface, const GmshMeshOptions& options) {
+// One surface's volume in a fresh model.
+TetMesh mesh_one(const geo::Mesh& surface, const GmshMeshOptions& options) {
   TetMesh out;
-  run_in_model_held("tetrahedralize", options.verbose, [&] {
+  run_in_model("tetrahedralize", options.verbose, [&] {
     add_surfaces({surface});
     const int loop = gmsh::model::geo::addSurfaceLoop({1});
     const int volume = gmsh::model::geo::addVolume({loop});
@@ -208,8 +202,7 @@ std::vector<TetMesh> gmsh_mesh_each(const std::vector<geo::Mesh>& surfaces, cons
   if (surfaces.empty()) throw InputError("tetrahedralize: no surface given");
   check_mesh_options(options);
   std::vector<TetMesh> out(surfaces.size());
-  std::lock_guard<std::mutex> lock(gmsh_mutex());
-  for (std::size_t s = 0; s < surfaces.size(); ++s) out[s] = mesh_one_held(surfaces[s], options);
+  for (std::size_t s = 0; s < surfaces.size(); ++s) out[s] = mesh_one(surfaces[s], options);
   return out;
 }
 
