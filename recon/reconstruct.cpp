@@ -62,28 +62,38 @@ void validate(const std::vector<OrganRequest>& organs, const ReconstructOptions&
   if (options.refine.iterations < 0) throw InputError("reconstruct: iterations must be >= 0");
   if (!(options.contact_margin_mm >= 0)) throw InputError("reconstruct: the contact margin must be >= 0");
   if (!(options.far_start_voxels >= 0)) throw InputError("reconstruct: far_start_voxels must be >= 0");
+  if (!(options.far_start_hd95_voxels >= 0)) throw InputError("reconstruct: far_start_hd95_voxels must be >= 0");
+  if (!(options.min_native_dsc >= 0)) throw InputError("reconstruct: min_native_dsc must be >= 0");
   if (options.extended_iterations < 0) throw InputError("reconstruct: extended_iterations must be >= 0");
 }
 
-// How far the network's start is from the data: the mean symmetric distance (mm) between the
-// start surface and the initial surface, from area-uniform samples on both (seeded: the same
-// figure whatever the thread count).
+// How far the network's start is from the data: the mean symmetric distance and the symmetric
+// HD95 (mm) between the start surface and the initial surface, from area-uniform samples on both
+// (seeded: the same figures whatever the thread count).
 constexpr int start_distance_samples = 5000;
-double start_distance_mm(const OrganReconstruction& o, const geo::MatX3i& template_faces, std::uint64_t seed) {
+void measure_start(OrganReconstruction& o, const geo::MatX3i& template_faces, std::uint64_t seed) {
   const geo::Mesh start{o.input.frame.to_world(o.start), template_faces};
   Rng rng(seed);
-  return geo::surface_distances(start, o.input.initial.mesh, start_distance_samples, rng).mean_symmetric;
+  const geo::SurfaceDistances d = geo::surface_distances(start, o.input.initial.mesh, start_distance_samples, rng);
+  o.start_distance_mm = d.mean_symmetric;
+  o.start_hd95_mm = d.hd95;
 }
 
 // The refinement's budget for one organ: extended when the start is farther from the data than
-// far_start_voxels voxels (cbrt of the voxel volume; METHOD.md's masks are anisotropic, so one
-// length for the voxel), never for the network alone or when it would shorten the refinement.
+// far_start_voxels voxels on average or far_start_hd95_voxels at its 95th percentile (a voxel:
+// cbrt of its volume; METHOD.md's masks are anisotropic, so one length for the voxel); never for
+// the network alone or when it would shorten the refinement. A threshold of 0 is not applied.
 void choose_schedule(OrganReconstruction& o, const ReconstructOptions& options) {
-  o.far_start_mm = options.far_start_voxels * std::cbrt(o.input.initial.mask.voxel_volume());
-  const bool can_extend = options.far_start_voxels > 0 && options.refine.iterations > 0 &&
-                          options.extended_iterations > options.refine.iterations;
-  if (!can_extend) o.far_start_mm = 0;
-  o.schedule = can_extend && o.start_distance_mm > o.far_start_mm ? RefineSchedule::extended : RefineSchedule::hot;
+  const double voxel = std::cbrt(o.input.initial.mask.voxel_volume());
+  const bool any_rule = options.far_start_voxels > 0 || options.far_start_hd95_voxels > 0 || options.min_native_dsc > 0;
+  const bool can_extend =
+      any_rule && options.refine.iterations > 0 && options.extended_iterations > options.refine.iterations;
+  o.can_extend = can_extend;
+  o.far_start_mm = can_extend ? options.far_start_voxels * voxel : 0;
+  o.far_start_hd95_mm = can_extend ? options.far_start_hd95_voxels * voxel : 0;
+  const bool far = (o.far_start_mm > 0 && o.start_distance_mm > o.far_start_mm) ||
+                   (o.far_start_hd95_mm > 0 && o.start_hd95_mm > o.far_start_hd95_mm);
+  o.schedule = can_extend && far ? RefineSchedule::extended : RefineSchedule::hot;
 }
 
 }  // namespace
@@ -140,7 +150,7 @@ Reconstruction reconstruct(const geo::LabelMap& labels, const std::vector<OrganR
   for_each_organ(n, [&](int i) {
     OrganReconstruction& o = out.organs[static_cast<std::size_t>(i)];
     const auto t0 = Clock::now();
-    o.start_distance_mm = start_distance_mm(o, template_faces, options.seed);
+    measure_start(o, template_faces, options.seed);
     choose_schedule(o, options);
     o.seconds_start = seconds_since(t0);
   });
@@ -172,21 +182,32 @@ Reconstruction reconstruct(const geo::LabelMap& labels, const std::vector<OrganR
     }
   }
 
-  // 3. Refinement from the hot start (or the network's output alone), then each organ's checks.
+  // 3. Refinement from the hot start (or the network's output alone), again with the extended
+  //    budget when the short one ends below min_native_dsc; then each organ's checks.
   for_each_organ(n, [&](int i) {
     OrganReconstruction& o = out.organs[static_cast<std::size_t>(i)];
     auto t0 = Clock::now();
-    FitOptions fit = options.refine;
-    if (o.schedule == RefineSchedule::extended) {
-      fit.iterations = options.extended_iterations;
-      fit.coarse_from_start = options.extended_coarse_levels > 0;
-      fit.coarse_levels = options.extended_coarse_levels;
+    const auto refine = [&] {
+      FitOptions fit = options.refine;
+      if (o.schedule == RefineSchedule::extended) {
+        fit.iterations = options.extended_iterations;
+        fit.coarse_from_start = options.extended_coarse_levels > 0;
+        fit.coarse_levels = options.extended_coarse_levels;
+      }
+      fit.seed = options.seed;
+      fit.template_level = model.template_level;
+      fit.exclusion = exclusion[static_cast<std::size_t>(i)];
+      if (!refining) fit.untangle = false;  // the network's output as it is
+      o.fit = fit_template(o.input.initial.mesh, fit, &o.input.initial.mask, &o.start);
+    };
+    refine();
+    if (o.schedule == RefineSchedule::hot && o.can_extend && options.min_native_dsc > 0) {
+      o.hot_native_dsc = geo::dice_against_mask(o.fit.mesh, o.input.initial.mask);
+      if (o.hot_native_dsc < options.min_native_dsc) {
+        o.schedule = RefineSchedule::extended;
+        refine();
+      }
     }
-    fit.seed = options.seed;
-    fit.template_level = model.template_level;
-    fit.exclusion = exclusion[static_cast<std::size_t>(i)];
-    if (!refining) fit.untangle = false;  // the network's output as it is
-    o.fit = fit_template(o.input.initial.mesh, fit, &o.input.initial.mask, &o.start);
     o.seconds_refine = seconds_since(t0);
   });
 

@@ -13,18 +13,22 @@
 // result does not depend on the thread count.
 //
 // A start far from the data (the network outside its training domain: real organs start 2-5 mm
-// off where phantoms start under 1 mm) gets the cold fit's budget: after the prediction, the mean
-// symmetric distance between the start surface and the organ's initial surface (the fit's
-// target) is measured, and when it exceeds far_start_voxels x the mask's voxel size (the edge of
-// a cube of one voxel's volume) the refinement runs extended_iterations instead of
-// refine.iterations, with the same decay of the rate over them (docs/reconstruct.md).
+// off where phantoms start under 1 mm, or miss a part such as a uterine horn) gets the cold fit's
+// budget: after the prediction, the mean symmetric distance and the symmetric HD95 between the
+// start surface and the organ's initial surface (the fit's target) are measured, and when the
+// mean exceeds far_start_voxels x the mask's voxel size (the edge of a cube of one voxel's
+// volume) or the HD95 exceeds far_start_hd95_voxels x it, the refinement runs
+// extended_iterations instead of refine.iterations, with the same decay of the rate over them.
+// A start that passes both but whose short refinement ends below min_native_dsc against the mask
+// (a part of the mask the initial surface, and so the network's input, lacks) is refined again
+// with the extended budget (docs/reconstruct.md).
 //
 // iterations = 0 returns the network's output as it is (no refinement, untangling or repair):
 // the "network alone" of the ablations; its checks are reported all the same. It is never
 // extended.
 // Throws what make_organ_input throws (FileError naming `source`: a label absent, an empty mask)
-// and InputError for an empty organ list, a repeated name or label, iterations < 0,
-// far_start_voxels < 0 or extended_iterations < 0.
+// and InputError for an empty organ list, a repeated name or label, iterations < 0, a threshold
+// < 0 (far_start_voxels, far_start_hd95_voxels, min_native_dsc) or extended_iterations < 0.
 #pragma once
 
 #include <string>
@@ -61,9 +65,16 @@ struct ReconstructOptions {
   double neighbour_distance_mm = 10.0;         // organs farther apart (mask boxes) are not neighbours
   // A start whose mean distance to the initial surface exceeds far_start_voxels x the mask's
   // voxel size (cbrt of its volume: 1.35 mm for 0.7 x 0.7 x 5 mm) is refined for
-  // extended_iterations (default: the cold fit's 1000). 0: never extended (refine.iterations
-  // exactly, e.g. when the user asked for a number of iterations).
+  // extended_iterations (default: the cold fit's 1000). All three thresholds 0: never extended
+  // (refine.iterations exactly, e.g. when the user asked for a number of iterations).
   double far_start_voxels = 1.0;
+  // ... or whose HD95 to it exceeds far_start_hd95_voxels x the voxel size (a part of the organ
+  // the start misses: a uterine horn, a bend of the rectum). 0: not applied.
+  double far_start_hd95_voxels = 3.0;
+  // A short (hot) refinement whose surface's native DSC against the organ's mask is below this is
+  // done again with the extended schedule (a part of the mask the start did not reach in the
+  // short budget). 0: never.
+  double min_native_dsc = 0.98;
   int extended_iterations = FitOptions{}.iterations;
   // ... and, when > 0, through this many coarser template levels first, from the start's coarse
   // vertices (FitOptions::coarse_from_start), as the cold fit does from its ellipsoid.
@@ -81,7 +92,11 @@ struct OrganReconstruction {
   OrganInput input;        // cleaned mask, initial surface, frame, input points
   geo::MatX3d start;       // the network's prediction, canonical (#V x 3, template order)
   double start_distance_mm = 0;  // mean symmetric distance, start surface <-> initial surface
-  double far_start_mm = 0;       // the threshold it was compared with (0: extension disabled)
+  double start_hd95_mm = 0;      // symmetric HD95, start surface <-> initial surface
+  double far_start_mm = 0;       // the thresholds they were compared with (0: not applied)
+  double far_start_hd95_mm = 0;
+  bool can_extend = false;       // an extended schedule was possible (thresholds, budgets)
+  double hot_native_dsc = 0;     // the hot refinement's native DSC, when it was measured
   RefineSchedule schedule = RefineSchedule::hot;  // fit.iterations: the iterations it ran
   FitResult fit;           // fit.mesh: the result in world mm (outward); fit.canonical
   geo::MeshReport report;  // of fit.mesh, after any contact repair

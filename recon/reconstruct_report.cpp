@@ -19,7 +19,10 @@ Json organ_json(const OrganReconstruction& o, const std::string& output) {
   j["iterations"] = o.fit.iterations;
   j["schedule"] = schedule_name(o.schedule);
   j["start_distance_mm"] = o.start_distance_mm;
+  j["start_hd95_mm"] = o.start_hd95_mm;
   j["far_start_mm"] = o.far_start_mm;
+  j["far_start_hd95_mm"] = o.far_start_hd95_mm;
+  j["hot_native_dsc"] = o.hot_native_dsc;  // 0: not measured (the start was far, or no extension possible)
   j["final_loss"] = o.fit.final_terms.total;
   j["final_chamfer"] = o.fit.final_terms.chamfer;
   j["self_intersections_fitted"] = o.fit.self_intersections_fitted;

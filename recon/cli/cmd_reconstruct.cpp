@@ -32,8 +32,8 @@ void print_reconstruction(const recon::Reconstruction& r, const recon::TrainedMo
   for (std::size_t k = 0; k < r.organs.size(); ++k) {
     const recon::OrganReconstruction& o = r.organs[k];
     const recon::SurfaceFacts f = recon::surface_facts(o.fit.mesh, o.input.initial.mask);
-    std::printf("%-10s %5d vertices  %8.2f mL (mask %.2f)  native DSC %.4f  start %.2f mm  %d iterations (%s)  %.2f s  %s%s\n",
-                o.name.c_str(), f.vertices, f.volume_ml, f.mask_volume_ml, f.native_dsc, o.start_distance_mm,
+    std::printf("%-10s %5d vertices  %8.2f mL (mask %.2f)  native DSC %.4f  start %.2f mm (HD95 %.2f)  %d iterations (%s)  %.2f s  %s%s\n",
+                o.name.c_str(), f.vertices, f.volume_ml, f.mask_volume_ml, f.native_dsc, o.start_distance_mm, o.start_hd95_mm,
                 o.fit.iterations, recon::schedule_name(o.schedule),
                 o.seconds(), outputs[k].c_str(),
                 o.report.fe_ready() ? "" : "  NOT FE-ready");
@@ -70,6 +70,14 @@ int run_reconstruct(int argc, char** argv) {
                 "without --iterations: an organ whose start is farther than K voxels (mean distance to the mask's "
                 "surface; a voxel = cbrt of its volume) from the data gets the cold fit's iterations (0: never)",
                 &options.far_start_voxels, Range::at_least(0));
+    args.option("far-start-hd95", 0, "K",
+                "without --iterations: ... or whose HD95 to the data is farther than K voxels (a part the start "
+                "misses) (0: never)",
+                &options.far_start_hd95_voxels, Range::at_least(0));
+    args.option("min-native-dsc", 0, "D",
+                "without --iterations: an organ whose short refinement ends below native DSC D against its mask "
+                "is refined again with the cold fit's iterations (0: never)",
+                &options.min_native_dsc, Range::at_least(0));
     args.option("format", 0, "EXT", "surface format: stl, obj, ply or vtk", &format);
     args.option("tetra", 0, "MODEL", "also one tetrahedral model, one named volume per organ (.msh, .vtk, .inp)", &tetra_path);
     args.option("json", 0, "FILE", "JSON summary: per organ volume, area, native DSC, times; contacts; model", &json_path);
@@ -93,6 +101,8 @@ int run_reconstruct(int argc, char** argv) {
     if (iterations >= 0) {  // asked for: exactly that many, for every organ
       options.refine.iterations = iterations;
       options.far_start_voxels = 0;
+      options.far_start_hd95_voxels = 0;
+      options.min_native_dsc = 0;
     }
     options.separate_organs = !no_separate;
     options.max_voxels = limits.voxels;

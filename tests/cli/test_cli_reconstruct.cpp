@@ -43,8 +43,8 @@ int lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), 
 
 TEST_CASE("reconstruct: a patient's organs, surfaces + tets + JSON, reproducible, exit codes" * pm::test::not_under_sanitizers()) {
   Folder f;
-  // --far-start 0: 100 iterations for every organ (the untrained model starts far from the data).
-  const std::string common = " --labels bladder=1,uterus=2,rectum=3 --far-start 0 --model " + f.model_path();
+  // --iterations 100: exactly 100 for every organ (the untrained model starts far from the data).
+  const std::string common = " --labels bladder=1,uterus=2,rectum=3 --iterations 100 --model " + f.model_path();
   const auto r = run_cli("reconstruct " + f.labels() + common + " --out-dir " + (f / "out") + " --json " + (f / "s.json") +
                          " --tetra " + (f / "out/model.msh") + " --log " + (f / "log.csv") + " --threads 2");
   INFO(r.err);
@@ -98,11 +98,19 @@ TEST_CASE("reconstruct: a start far from the data gets the cold fit's iterations
   const double voxel = std::cbrt(0.6976744 * 0.6976744 * 5.0);
   const auto [d, d_out] = organ("", "default");
   CHECK(d.at("far_start_mm").as_number() == doctest::Approx(voxel).epsilon(1e-4));
+  CHECK(d.at("far_start_hd95_mm").as_number() == doctest::Approx(3 * voxel).epsilon(1e-4));
   const double start = d.at("start_distance_mm").as_number();
+  const double start_hd95 = d.at("start_hd95_mm").as_number();
   CHECK(start > 0);
-  const bool far = start > voxel;
-  CHECK(d.at("schedule").as_string() == (far ? "extended" : "hot"));
-  CHECK(d.at("iterations").as_int() == (far ? 1000 : 100));
+  CHECK(start_hd95 > start);
+  // Extended when either distance is past its threshold, or the short refinement ended below
+  // native DSC 0.98 (then measured).
+  const double hot_dsc = d.at("hot_native_dsc").as_number();
+  const bool far = start > voxel || start_hd95 > 3 * voxel;
+  CHECK((hot_dsc > 0) == !far);
+  const bool extended = far || hot_dsc < 0.98;
+  CHECK(d.at("schedule").as_string() == (extended ? "extended" : "hot"));
+  CHECK(d.at("iterations").as_int() == (extended ? 1000 : 100));
   // A threshold of a tenth of a voxel: this start is far.
   const auto [t, t_out] = organ(" --far-start 0.1", "tenth");
   REQUIRE(start > 0.1 * voxel);
@@ -111,14 +119,22 @@ TEST_CASE("reconstruct: a start far from the data gets the cold fit's iterations
   CHECK(t.at("schedule").as_string() == "extended");
   CHECK(t.at("iterations").as_int() == 1000);
   CHECK(t_out.find("1000 iterations (extended)") != std::string::npos);
+  // The HD95's threshold alone, at a tenth of a voxel: far too.
+  const auto [h, h_out] = organ(" --far-start 0 --far-start-hd95 0.1 --min-native-dsc 0", "hd95");
+  CHECK(h.at("far_start_mm").as_number() == 0);
+  CHECK(h.at("far_start_hd95_mm").as_number() == doctest::Approx(0.1 * voxel).epsilon(1e-4));
+  CHECK(h.at("schedule").as_string() == "extended");
+  CHECK(h.at("iterations").as_int() == 1000);
   // --iterations is exact, whatever --far-start says.
   const auto [e, e_out] = organ(" --far-start 0.1 --iterations 20", "exact");
   CHECK(e.at("iterations").as_int() == 20);
   CHECK(e.at("schedule").as_string() == "hot");
   CHECK(e.at("far_start_mm").as_number() == 0);
+  CHECK(e.at("far_start_hd95_mm").as_number() == 0);
   CHECK(e_out.find("20 iterations (hot)") != std::string::npos);
   const auto help = run_cli("reconstruct --help");
   CHECK(help.out.find("--far-start") != std::string::npos);
+  CHECK(help.out.find("--far-start-hd95") != std::string::npos);
   CHECK(help.out.find("default: -1") == std::string::npos);
   const auto bad = run_cli("reconstruct " + common + " --far-start -1 --out-dir " + (f / "bad"));
   CHECK(bad.exit_code == 2);

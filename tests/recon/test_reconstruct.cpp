@@ -60,6 +60,8 @@ TEST_CASE("reconstruct: a phantom pelvis (organs 0.5 mm apart) comes out FE-read
   recon::TrainedModel model = small_model();
   recon::ReconstructOptions hot;  // the paper's 100 iterations: the untrained model starts far from the data
   hot.far_start_voxels = 0;
+  hot.far_start_hd95_voxels = 0;
+  hot.min_native_dsc = 0;
   const recon::Reconstruction r = recon::reconstruct(subject.labels, pelvis, model, hot, "phantom");
   REQUIRE(r.organs.size() == 3);
   for (int k = 0; k < 3; ++k) {
@@ -117,6 +119,8 @@ TEST_CASE("reconstruct: two labels that touch along a wavy, oblique interface do
   recon::ReconstructOptions together;
   together.separate_organs = false;
   together.far_start_voxels = 0;
+  together.far_start_hd95_voxels = 0;
+  together.min_native_dsc = 0;
   const recon::Reconstruction crossed = recon::reconstruct(labels, {{"left", 1}, {"right", 2}}, model, together, "touching");
   REQUIRE(crossed.contacts.size() == 1);
   CHECK(crossed.contacts[0].crossing_pairs > 100);
@@ -130,12 +134,18 @@ TEST_CASE("reconstruct: a start far from the data gets the extended schedule, a 
   const recon::Reconstruction far = recon::reconstruct(one_organ(true), {{"bladder", 1}}, model, options, "lobed");
   const recon::OrganReconstruction& n = near.organs[0];
   const recon::OrganReconstruction& f = far.organs[0];
-  // The threshold is one voxel (1 mm here); the start distance is the one metrics.h measures.
+  // The thresholds are one voxel (1 mm here) on average and three at the HD95; the start's
+  // distances are the ones metrics.h measures.
   CHECK(n.far_start_mm == doctest::Approx(1.0));
   CHECK(f.far_start_mm == doctest::Approx(1.0));
+  CHECK(f.far_start_hd95_mm == doctest::Approx(3.0));
   Rng rng(options.seed);
   const geo::Mesh start{f.input.frame.to_world(f.start), geo::icosphere(model.template_level).F};
-  CHECK(f.start_distance_mm == doctest::Approx(geo::surface_distances(start, f.input.initial.mesh, 5000, rng).mean_symmetric));
+  const geo::SurfaceDistances start_d = geo::surface_distances(start, f.input.initial.mesh, 5000, rng);
+  CHECK(f.start_distance_mm == doctest::Approx(start_d.mean_symmetric));
+  CHECK(f.start_hd95_mm == doctest::Approx(start_d.hd95));
+  CHECK(n.start_hd95_mm < 3.0);
+  CHECK(f.start_hd95_mm > 3.0);
   INFO("start distances: ellipsoid " << n.start_distance_mm << " mm, lobed " << f.start_distance_mm << " mm");
   CHECK(n.start_distance_mm > 0);
   CHECK(n.start_distance_mm < 1.0);
@@ -147,14 +157,42 @@ TEST_CASE("reconstruct: a start far from the data gets the extended schedule, a 
   CHECK(std::string(recon::schedule_name(f.schedule)) == "extended");
   CHECK(f.report.fe_ready());
 
-  // Disabled (0), or nothing to extend (the network alone; a budget no longer than the hot one).
+  // Either rule alone extends it: the mean's, or the HD95's (a part of the organ the start misses).
+  recon::ReconstructOptions by_mean = options, by_hd95 = options;
+  by_mean.far_start_hd95_voxels = 0;
+  by_hd95.far_start_voxels = 0;
+  for (const auto* o : {&by_mean, &by_hd95}) {
+    const recon::OrganReconstruction r = recon::reconstruct(one_organ(true), {{"bladder", 1}}, model, *o, "lobed").organs[0];
+    CHECK(r.schedule == recon::RefineSchedule::extended);
+    CHECK(r.fit.iterations == 30);
+  }
+  // Neither rule, but the short refinement leaves the surface below the native DSC asked for:
+  // done again with the extended schedule (a DSC above 1 asks for it whatever the surface).
+  recon::ReconstructOptions by_dsc = options;
+  by_dsc.far_start_voxels = 0;
+  by_dsc.far_start_hd95_voxels = 1e9;
+  by_dsc.min_native_dsc = 1.5;
+  const recon::OrganReconstruction d = recon::reconstruct(one_organ(false), {{"bladder", 1}}, model, by_dsc, "ellipsoid").organs[0];
+  CHECK(d.hot_native_dsc == doctest::Approx(geo::dice_against_mask(n.fit.mesh, n.input.initial.mask)));
+  CHECK(d.schedule == recon::RefineSchedule::extended);
+  CHECK(d.fit.iterations == 30);
+  by_dsc.min_native_dsc = 0.9;
+  const recon::OrganReconstruction k = recon::reconstruct(one_organ(false), {{"bladder", 1}}, model, by_dsc, "ellipsoid").organs[0];
+  REQUIRE(k.hot_native_dsc > 0.9);
+  CHECK(k.schedule == recon::RefineSchedule::hot);
+  CHECK(k.fit.iterations == 10);
+  // Disabled (all three 0), or nothing to extend (the network alone; a budget no longer than the hot one).
   recon::ReconstructOptions exact = options;
   exact.far_start_voxels = 0;
+  exact.far_start_hd95_voxels = 0;
+  exact.min_native_dsc = 0;
   const recon::OrganReconstruction e = recon::reconstruct(one_organ(true), {{"bladder", 1}}, model, exact, "lobed").organs[0];
   CHECK(e.schedule == recon::RefineSchedule::hot);
   CHECK(e.fit.iterations == 10);
   CHECK(e.far_start_mm == 0);
+  CHECK(e.far_start_hd95_mm == 0);
   CHECK(e.start_distance_mm == doctest::Approx(f.start_distance_mm));
+  CHECK(e.start_hd95_mm == doctest::Approx(f.start_hd95_mm));
   recon::ReconstructOptions alone = options;
   alone.refine.iterations = 0;
   const recon::OrganReconstruction a = recon::reconstruct(one_organ(true), {{"bladder", 1}}, model, alone, "lobed").organs[0];
@@ -165,6 +203,12 @@ TEST_CASE("reconstruct: a start far from the data gets the extended schedule, a 
   CHECK(recon::reconstruct(one_organ(true), {{"bladder", 1}}, model, shorter, "lobed").organs[0].fit.iterations == 10);
   recon::ReconstructOptions bad = options;
   bad.far_start_voxels = -1;
+  CHECK_THROWS_AS(recon::reconstruct(one_organ(false), {{"bladder", 1}}, model, bad, "ellipsoid"), InputError);
+  bad = options;
+  bad.far_start_hd95_voxels = -1;
+  CHECK_THROWS_AS(recon::reconstruct(one_organ(false), {{"bladder", 1}}, model, bad, "ellipsoid"), InputError);
+  bad = options;
+  bad.min_native_dsc = -0.5;
   CHECK_THROWS_AS(recon::reconstruct(one_organ(false), {{"bladder", 1}}, model, bad, "ellipsoid"), InputError);
   bad = options;
   bad.extended_iterations = -1;
