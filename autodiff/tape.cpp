@@ -1,5 +1,6 @@
 #include "autodiff/tape.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "common/error.h"
@@ -142,6 +143,31 @@ template <class T>
 void Tape<T>::clear() {
   used_ = 0;
   used_ints_ = 0;
+}
+
+template <class T>
+std::vector<Tensor<T>> Tape<T>::compact(std::span<const Tensor<T>> live) {
+  PELVIMESH_ASSERT(!grad_enabled_);  // a backward pass would need the forgotten nodes
+  std::vector<int> kept;             // old ids, in the order of their new nodes
+  std::vector<int> slot(live.size());
+  for (std::size_t k = 0; k < live.size(); ++k) {
+    check_same(live[k], "compact");
+    const auto seen = std::find(kept.begin(), kept.end(), live[k].id());
+    slot[k] = static_cast<int>(seen - kept.begin());
+    if (seen == kept.end()) kept.push_back(live[k].id());
+  }
+  std::vector<Matrix<T>> values(kept.size());
+  for (std::size_t k = 0; k < kept.size(); ++k) values[k].swap(node(kept[k]).value);
+  clear();
+  for (std::size_t k = 0; k < kept.size(); ++k) {
+    Node<T>& n = push("constant", {}, 0, 0);
+    n.value.swap(values[k]);  // the node's old buffer goes back to the allocator with `values`
+    record(n, nullptr);
+  }
+  std::vector<Tensor<T>> out;
+  out.reserve(live.size());
+  for (int s : slot) out.emplace_back(this, s);
+  return out;
 }
 
 template <class T>

@@ -144,6 +144,12 @@ public:
 
   // Forgets all nodes but keeps their buffers for reuse.
   void clear();
+  // Forward only (gradient recording off: InternalError otherwise): forgets every node but
+  // `live`, whose values become the first nodes (constants), and returns their new handles in
+  // the same order (a tensor given twice gets one node). Every other handle is stale afterwards,
+  // as after clear(). A pass that compacts at its stage boundaries touches only its largest
+  // stage's memory instead of the sum of all (nn::Model::forward).
+  std::vector<Tensor<T>> compact(std::span<const Tensor<T>> live);
   std::size_t size() const { return used_; }
 
   bool grad_enabled() const { return grad_enabled_; }

@@ -193,9 +193,10 @@ geo::MatX3d predict_canonical(TrainedModel& model, const OrganInput& input, int 
   const nn::Batch batch = organ_batch(input, slot);
   const nn::BatchStructure structure = nn::prepare_batch(batch, net.config().k, net.config().cells_per_axis);
   const geo::MatX3d base = base_vertices(model.base, net.hierarchy().levels.front().V, input);
-  ad::Tape<float> tape;
-  ad::NoGradGuard no_grad(tape);
-  return predicted_vertices(net, tape, batch, structure, base).value().cast<double>();
+  const ad::Matrix<float> d = net.predict(batch, structure);
+  if (d.rows() != base.rows()) ad::throw_shape_error("predict_canonical", "base " + std::to_string(base.rows()) + " rows, output " + std::to_string(d.rows()));
+  // predicted_vertices' sum, in the same float arithmetic (one add per coordinate).
+  return (base.cast<float>() + d).cast<double>();
 }
 
 }  // namespace pm::recon

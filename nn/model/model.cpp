@@ -63,6 +63,18 @@ ad::Tensor<T> Model<T>::forward(ad::Tape<T>& tape, const Batch& batch) {
 
 template <class T>
 ad::Tensor<T> Model<T>::forward(ad::Tape<T>& tape, const Batch& batch, const BatchStructure& s) {
+  return run(tape, batch, s, false);
+}
+
+template <class T>
+ad::Matrix<T> Model<T>::predict(const Batch& batch, const BatchStructure& s) {
+  ad::Tape<T> tape;
+  ad::NoGradGuard<T> no_grad(tape);
+  return run(tape, batch, s, true).value();
+}
+
+template <class T>
+ad::Tensor<T> Model<T>::run(ad::Tape<T>& tape, const Batch& batch, const BatchStructure& s, bool compact) {
   validate(batch, config_.num_organs);
   if (s.knn.num_nodes != batch.points.rows() || static_cast<int>(s.cell_offsets.size()) != batch.size() + 1)
     throw InputError("Model: the batch structure was prepared for another batch");
@@ -83,11 +95,26 @@ ad::Tensor<T> Model<T>::forward(ad::Tape<T>& tape, const Batch& batch, const Bat
     template_in.block(static_cast<ad::Index>(c) * V, 3 + batch.organ[c], V, 1).setOnes();
   }
 
+  // predict(): at each stage's end the tape keeps just the tensors the later stages read
+  // (Tape::compact), so the pass touches its largest stage's memory, not the sum of all.
+  std::vector<ad::Tensor<T>> skips;
+  const auto carry = [&](std::initializer_list<ad::Tensor<T>*> tensors) {
+    if (!compact) return;
+    std::vector<ad::Tensor<T>> live;
+    for (ad::Tensor<T>* t : tensors) live.push_back(*t);
+    live.insert(live.end(), skips.begin(), skips.end());
+    const std::vector<ad::Tensor<T>> kept = tape.compact(live);
+    std::size_t k = 0;
+    for (ad::Tensor<T>* t : tensors) *t = kept[k++];
+    for (ad::Tensor<T>& t : skips) t = kept[k++];
+  };
+
   // Point branch and attention keys.
   ad::Tensor<T> p = point_ec1_.forward(tape.constant(point_in), s.knn);
   p = point_ec2_.forward(p, s.knn);
   const ad::Tensor<T> cells = ad::segment_max(p, s.cell_of_point, s.num_cells);
-  const ad::Tensor<T> keys = ad::concat_cols<T>({cells, tape.constant(s.cell_centres.template cast<T>())});
+  ad::Tensor<T> keys = ad::concat_cols<T>({cells, tape.constant(s.cell_centres.template cast<T>())});
+  carry({&keys});
 
   // Template branch, fusion.
   const ad::Tensor<T> q = template_ec_.forward(tape.constant(template_in), ts.mesh[0]);
@@ -95,17 +122,21 @@ ad::Tensor<T> Model<T>::forward(ad::Tape<T>& tape, const Batch& batch, const Bat
   for (int c = 0; c <= B; ++c) q_offsets[c] = c * V;
   const ad::Tensor<T> fused = attention_norm_.forward(q + attention_.forward(q, keys, q_offsets, s.cell_offsets));
   ad::Tensor<T> h = fuse_ec_.forward(fused, ts.mesh[0]);
+  carry({&h});
 
   // U-Net.
-  std::vector<ad::Tensor<T>> skips;
   for (int l = 0; l < L; ++l) {
     if (l > 0) h = apply_level_map(h, ts.pool[l - 1], std::span<const T>(ts.pool_weight[l - 1]));
     h = vertex_conv(encoder_[l], encoder_norm_[l], h, ts, l);
     skips.push_back(h);
+    carry({});
+    h = skips.back();
   }
   for (int l = L - 2; l >= 0; --l) {
     h = apply_level_map(h, ts.unpool[l], std::span<const T>(ts.unpool_weight[l]));
     h = vertex_conv(decoder_[l], decoder_norm_[l], ad::concat_cols<T>({h, skips[l]}), ts, l);
+    skips.resize(static_cast<std::size_t>(l));  // the levels above read skips[0..l-1] only
+    carry({&h});
   }
   return head_.forward(h, ts.mesh[0]);
 }

@@ -46,6 +46,11 @@ public:
   // `structure` from prepare_batch(batch, config().k, config().cells_per_axis).
   ad::Tensor<T> forward(ad::Tape<T>& tape, const Batch& batch, const BatchStructure& structure);
   ad::Tensor<T> forward(ad::Tape<T>& tape, const Batch& batch);
+  // forward()'s values without recording gradients (inference), on a tape of its own that keeps
+  // only what later stages read at each stage's end (ad::Tape::compact): the same bytes as
+  // forward(), touching ~1/5 of its memory (docs/reconstruct.md: first-touch page faults were
+  // most of a first pass's time).
+  ad::Matrix<T> predict(const Batch& batch, const BatchStructure& structure);
 
   std::vector<ad::Parameter<T>*> parameters();
   std::size_t parameter_count();
@@ -54,6 +59,7 @@ public:
   int template_vertices() const { return static_cast<int>(hierarchy_.levels.front().V.rows()); }
 
 private:
+  ad::Tensor<T> run(ad::Tape<T>& tape, const Batch& batch, const BatchStructure& structure, bool compact);
   const TemplateStructure<T>& structure_for(int batch_size);
   ad::Tensor<T> vertex_conv(GeoConv<T>& conv, LayerNorm<T>& norm, const ad::Tensor<T>& x,
                             const TemplateStructure<T>& ts, int level);

@@ -2,6 +2,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include "common/error.h"
 #include "common/parallel.h"
 #include "tests/support/gradcheck.h"
 
@@ -110,4 +111,31 @@ TEST_CASE("large kernels give identical bits with 1 and 2 threads") {
   CHECK(results[0] == results[1]);
   CHECK(grads[0] == grads[1]);
   CHECK(sums[0] == sums[1]);
+}
+
+TEST_CASE("compact keeps only the live tensors' values, as the first nodes; forward only") {
+  ad::Tape<float> t;
+  ad::NoGradGuard guard(t);
+  const ad::Matrix<float> a = ad::Matrix<float>::Random(40, 3), b = ad::Matrix<float>::Random(40, 3);
+  auto x = ad::exp(t.constant(a));
+  auto y = ad::exp(t.constant(b)) * 2.0f;
+  auto z = x + y;
+  const ad::Matrix<float> y_value = y.value(), z_value = z.value();
+  REQUIRE(t.size() > 3);
+  const std::vector<ad::Tensor<float>> kept = t.compact(std::vector<ad::Tensor<float>>{z, y, z});
+  REQUIRE(kept.size() == 3);
+  CHECK(t.size() == 2);  // z given twice: one node
+  CHECK(kept[0].id() == 0);
+  CHECK(kept[1].id() == 1);
+  CHECK(kept[2].id() == 0);
+  CHECK(kept[0].value() == z_value);
+  CHECK(kept[1].value() == y_value);
+  CHECK(std::string(t.node(0).op) == "constant");
+  // The pass goes on from the kept tensors; a handle past them is stale and rejected.
+  CHECK((kept[0] - kept[1]).value() == z_value - y_value);
+  CHECK_THROWS_AS(ad::exp(ad::Tensor<float>(&t, 5)), ad::ShapeError);
+  // With gradient recording on, compacting would lose what backward needs: refused.
+  ad::Tape<float> recording;
+  auto w = recording.constant(a);
+  CHECK_THROWS_AS(recording.compact(std::vector<ad::Tensor<float>>{w}), InternalError);
 }

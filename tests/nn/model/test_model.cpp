@@ -182,6 +182,24 @@ TEST_CASE("forward and backward give the same bytes on 1 and 2 threads") {
     CHECK(std::memcmp(one[k].data(), two[k].data(), sizeof(float) * one[k].size()) == 0);
 }
 
+TEST_CASE("predict (forward only, the tape compacted between stages) gives forward's bytes") {
+  Rng rng(26);
+  nn::Batch batch;
+  for (int s = 0; s < 2; ++s) add_ellipsoid_cloud(batch, 600 + 50 * s, {1.0, 0.7, 0.5}, s, rng);
+  for (nn::VertexConv conv : {nn::VertexConv::geo, nn::VertexConv::pointwise}) {
+    nn::ModelConfig c;
+    c.conv = conv;
+    nn::Model<float> model(c, nn::icosphere_template(), 4);
+    const nn::BatchStructure st = nn::prepare_batch(batch, 16, 8);
+    ad::Tape<float> recorded;
+    const ad::Matrix<float> expected = model.forward(recorded, batch, st).value();
+    const ad::Matrix<float> predicted = model.predict(batch, st);
+    REQUIRE(predicted.rows() == expected.rows());
+    REQUIRE(predicted.cols() == expected.cols());
+    CHECK(std::memcmp(predicted.data(), expected.data(), sizeof(float) * expected.size()) == 0);
+  }
+}
+
 TEST_CASE("save and load: bit-exact round trip; another architecture or a damaged file fails clearly") {
   nn::ModelConfig c;
   c.point_width = c.template_width = 8;
