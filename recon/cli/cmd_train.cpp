@@ -117,7 +117,7 @@ int run_train(int argc, char** argv) {
                 &epochs2, Range::at_least(0));
     args.option("supervision", 0, "MODE", "full (stage 1), semi (stage 2), two-stage (default), or truth (stage 1 on the true surfaces: an ablation)", &supervision);
     args.option("conv", 0, "KIND", "geoconv (default) or 1dconv (the paper's Table 2 ablation)", &conv);
-    args.option("base", 0, "SHAPE", "what the displacement is relative to: ellipsoid (default), sphere (the paper) or cast (the ellipsoid cast onto the initial surface from its centroid)",
+    args.option("base", 0, "SHAPE", "what the displacement is relative to: cast (default: the ellipsoid cast onto the initial surface from its centroid), ellipsoid (its principal-axes ellipsoid) or sphere (the paper)",
                 &base);
     args.option("augment", 0, "N", "augmented re-rasterisations per training organ, 0: off" +
                                              both(defaults.samples.augment.variants, quick_recipe.samples.augment.variants),

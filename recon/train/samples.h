@@ -49,7 +49,7 @@ struct SampleOptions {
   OrganInputOptions input;            // points per organ, initial surface, seed of variant 0
   PseudoLabelOptions pseudo;          // the fit (pseudo-labels and stage-2 targets), cache; its
                                       // surface is replaced by input.surface
-  HotStartBase base = HotStartBase::ellipsoid;
+  HotStartBase base = HotStartBase::cast;  // docs/training.md: the closest start measured
   int k = 16, cells_per_axis = 8;     // the model's graph (nn::ModelConfig)
   AugmentOptions augment;
   std::uint64_t seed = 0;             // augmentation streams

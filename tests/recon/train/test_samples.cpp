@@ -64,7 +64,7 @@ TEST_CASE("samples: variant 0 is the batch inference makes for the same mask; th
   CHECK(batch.organ == own.batch.organ);
   CHECK(own.frame.center == input.frame.center);
   CHECK(own.frame.scale == input.frame.scale);
-  CHECK(own.base == recon::base_vertices(options.base, sphere.V, input.points));
+  CHECK(own.base == recon::base_vertices(options.base, sphere.V, input));
   // The pseudo-label lies on the organ's initial surface (canonical units: ~1 = the organ's radius).
   const geo::SurfaceDistance initial(input.frame.to_canonical(input.initial.mesh.V), input.initial.mesh.F);
   CHECK(initial.distances(own.label).mean() < 0.03);
@@ -189,6 +189,8 @@ TEST_CASE("samples: the cast base is inference's, cached with the sample, on the
   const geo::Mesh& sphere = ico.levels[3];
   train::SampleOptions options = quick_samples((fs::path(s.dir) / "cache").string());
   options.augment.variants = 1;
+  CHECK(options.base == recon::HotStartBase::cast);  // the default
+  options.base = recon::HotStartBase::ellipsoid;
   const train::PreparedSet ellipsoid = train::prepare_samples(set, {1}, {1}, sphere.V, sphere.F, options);
   options.base = recon::HotStartBase::cast;
   const train::PreparedSet p = train::prepare_samples(set, {1}, {1}, sphere.V, sphere.F, options);
