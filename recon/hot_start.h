@@ -33,7 +33,8 @@ namespace pm::recon {
 //              centroid to the ray's last crossing of the initial surface (geo::last_crossings;
 //              a vertex whose ray misses keeps its place): on the organ's surface wherever the
 //              organ is star-shaped about its centroid (docs/training.md: 2.4-3x closer to the
-//              truth than the bundled network's output on the phantoms, 3-10x on real organs)
+//              truth than the output of the ellipsoid-base network bundled in sessions 7-9, on the
+//              phantoms, 3-10x on real organs)
 enum class HotStartBase { sphere, ellipsoid, cast };
 const char* base_name(HotStartBase base);
 HotStartBase parse_base(const std::string& text);  // InputError naming the text

@@ -158,9 +158,13 @@ TEST_CASE("reconstruct: a start far from the data gets the extended schedule, a 
   CHECK(f.report.fe_ready());
 
   // Either rule alone extends it: the mean's, or the HD95's (a part of the organ the start misses).
+  // The DSC rule is off in both, so that neither passes by it (this small model's 10-iteration
+  // result would trip it).
   recon::ReconstructOptions by_mean = options, by_hd95 = options;
   by_mean.far_start_hd95_voxels = 0;
   by_hd95.far_start_voxels = 0;
+  by_mean.min_native_dsc = 0;
+  by_hd95.min_native_dsc = 0;
   for (const auto* o : {&by_mean, &by_hd95}) {
     const recon::OrganReconstruction r = recon::reconstruct(one_organ(true), {{"bladder", 1}}, model, *o, "lobed").organs[0];
     CHECK(r.schedule == recon::RefineSchedule::extended);
