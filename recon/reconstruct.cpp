@@ -85,15 +85,16 @@ void measure_start(OrganReconstruction& o, const geo::MatX3i& template_faces, st
 // the network alone or when it would shorten the refinement. A threshold of 0 is not applied.
 void choose_schedule(OrganReconstruction& o, const ReconstructOptions& options) {
   const double voxel = std::cbrt(o.input.initial.mask.voxel_volume());
-  const bool any_rule = options.far_start_voxels > 0 || options.far_start_hd95_voxels > 0 || options.min_native_dsc > 0;
+  const bool any_rule = options.far_start_voxels > 0 || options.far_start_hd95_voxels > 0 || options.min_native_dsc > 0 ||
+                        options.extend_folded;
   const bool can_extend =
       any_rule && options.refine.iterations > 0 && options.extended_iterations > options.refine.iterations;
   o.can_extend = can_extend;
   o.far_start_mm = can_extend ? options.far_start_voxels * voxel : 0;
   o.far_start_hd95_mm = can_extend ? options.far_start_hd95_voxels * voxel : 0;
-  const bool far = (o.far_start_mm > 0 && o.start_distance_mm > o.far_start_mm) ||
-                   (o.far_start_hd95_mm > 0 && o.start_hd95_mm > o.far_start_hd95_mm);
-  o.schedule = can_extend && far ? RefineSchedule::extended : RefineSchedule::hot;
+  if (o.far_start_mm > 0 && o.start_distance_mm > o.far_start_mm) o.extended_by = ExtendedBy::start_mean;
+  else if (o.far_start_hd95_mm > 0 && o.start_hd95_mm > o.far_start_hd95_mm) o.extended_by = ExtendedBy::start_hd95;
+  o.schedule = o.extended_by != ExtendedBy::none ? RefineSchedule::extended : RefineSchedule::hot;
 }
 
 }  // namespace
@@ -108,6 +109,17 @@ FitOptions hot_start_refinement(int iterations) {
 
 const char* schedule_name(RefineSchedule schedule) {
   return schedule == RefineSchedule::extended ? "extended" : "hot";
+}
+
+const char* extended_by_name(ExtendedBy reason) {
+  switch (reason) {
+    case ExtendedBy::none: return "";
+    case ExtendedBy::start_mean: return "start_mean";
+    case ExtendedBy::start_hd95: return "start_hd95";
+    case ExtendedBy::native_dsc: return "native_dsc";
+    case ExtendedBy::folded: return "folded";
+  }
+  return "";
 }
 
 bool Reconstruction::fe_ready() const {
@@ -183,7 +195,7 @@ Reconstruction reconstruct(const geo::LabelMap& labels, const std::vector<OrganR
   }
 
   // 3. Refinement from the hot start (or the network's output alone), again with the extended
-  //    budget when the short one ends below min_native_dsc; then each organ's checks.
+  //    budget when the short one ends below min_native_dsc or folded; then each organ's checks.
   for_each_organ(n, [&](int i) {
     OrganReconstruction& o = out.organs[static_cast<std::size_t>(i)];
     auto t0 = Clock::now();
@@ -201,9 +213,15 @@ Reconstruction reconstruct(const geo::LabelMap& labels, const std::vector<OrganR
       o.fit = fit_template(o.input.initial.mesh, fit, &o.input.initial.mask, &o.start);
     };
     refine();
-    if (o.schedule == RefineSchedule::hot && o.can_extend && options.min_native_dsc > 0) {
-      o.hot_native_dsc = geo::dice_against_mask(o.fit.mesh, o.input.initial.mask);
-      if (o.hot_native_dsc < options.min_native_dsc) {
+    if (o.schedule == RefineSchedule::hot) o.hot_folded_pairs = o.fit.self_intersections_fitted;
+    if (o.schedule == RefineSchedule::hot && o.can_extend) {
+      if (options.min_native_dsc > 0) {
+        o.hot_native_dsc = geo::dice_against_mask(o.fit.mesh, o.input.initial.mask);
+        if (o.hot_native_dsc < options.min_native_dsc) o.extended_by = ExtendedBy::native_dsc;
+      }
+      if (o.extended_by == ExtendedBy::none && options.extend_folded && o.hot_folded_pairs > 0)
+        o.extended_by = ExtendedBy::folded;
+      if (o.extended_by != ExtendedBy::none) {
         o.schedule = RefineSchedule::extended;
         refine();
       }

@@ -20,8 +20,9 @@
 // volume) or the HD95 exceeds far_start_hd95_voxels x it, the refinement runs
 // extended_iterations instead of refine.iterations, with the same decay of the rate over them.
 // A start that passes both but whose short refinement ends below min_native_dsc against the mask
-// (a part of the mask the initial surface, and so the network's input, lacks) is refined again
-// with the extended budget (docs/reconstruct.md).
+// (a part of the mask the initial surface, and so the network's input, lacks), or folds (face
+// pairs crossing at its end, untangled locally: extend_folded), is refined again with the
+// extended budget, through the coarse levels that keep the cold fit fold-free (docs/reconstruct.md).
 //
 // iterations = 0 returns the network's output as it is (no refinement, untangling or repair):
 // the "network alone" of the ablations; its checks are reported all the same. It is never
@@ -57,6 +58,11 @@ FitOptions hot_start_refinement(int iterations = 100);
 enum class RefineSchedule { hot, extended };
 const char* schedule_name(RefineSchedule schedule);  // "hot", "extended"
 
+// Why an organ got the extended schedule (the first rule that held): its start's mean distance or
+// HD95 to the data, or its short refinement's native DSC or folds.
+enum class ExtendedBy { none, start_mean, start_hd95, native_dsc, folded };
+const char* extended_by_name(ExtendedBy reason);  // "", "start_mean", "start_hd95", "native_dsc", "folded"
+
 struct ReconstructOptions {
   FitOptions refine = hot_start_refinement();  // refine.iterations = 0: the network alone
   std::uint64_t seed = 0;                      // input points and refinement samples
@@ -75,6 +81,10 @@ struct ReconstructOptions {
   // done again with the extended schedule (a part of the mask the start did not reach in the
   // short budget). 0: never.
   double min_native_dsc = 0.98;
+  // ... or that folds: its end has crossing face pairs, which the untangling smooths away locally
+  // and the polish pulls back, but farther from the data than a fit that did not fold (the real
+  // rectum: 0.417 -> 0.382 mm mean distance to the truth at 8 placements; docs/reconstruct.md).
+  bool extend_folded = true;
   int extended_iterations = FitOptions{}.iterations;
   // ... and, when > 0, through this many coarser template levels first, from the start's coarse
   // vertices (FitOptions::coarse_from_start), as the cold fit does from its ellipsoid.
@@ -97,6 +107,8 @@ struct OrganReconstruction {
   double far_start_hd95_mm = 0;
   bool can_extend = false;       // an extended schedule was possible (thresholds, budgets)
   double hot_native_dsc = 0;     // the hot refinement's native DSC, when it was measured
+  int hot_folded_pairs = 0;      // crossing face pairs the hot refinement ended with (untangled), when it ran
+  ExtendedBy extended_by = ExtendedBy::none;
   RefineSchedule schedule = RefineSchedule::hot;  // fit.iterations: the iterations it ran
   FitResult fit;           // fit.mesh: the result in world mm (outward); fit.canonical
   geo::MeshReport report;  // of fit.mesh, after any contact repair

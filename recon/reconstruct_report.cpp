@@ -23,6 +23,8 @@ Json organ_json(const OrganReconstruction& o, const std::string& output) {
   j["far_start_mm"] = o.far_start_mm;
   j["far_start_hd95_mm"] = o.far_start_hd95_mm;
   j["hot_native_dsc"] = o.hot_native_dsc;  // 0: not measured (the start was far, or no extension possible)
+  j["hot_folded_pairs"] = o.hot_folded_pairs;
+  j["extended_by"] = extended_by_name(o.extended_by);
   j["final_loss"] = o.fit.final_terms.total;
   j["final_chamfer"] = o.fit.final_terms.chamfer;
   j["self_intersections_fitted"] = o.fit.self_intersections_fitted;

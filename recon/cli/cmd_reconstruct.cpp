@@ -32,9 +32,10 @@ void print_reconstruction(const recon::Reconstruction& r, const recon::TrainedMo
   for (std::size_t k = 0; k < r.organs.size(); ++k) {
     const recon::OrganReconstruction& o = r.organs[k];
     const recon::SurfaceFacts f = recon::surface_facts(o.fit.mesh, o.input.initial.mask);
-    std::printf("%-10s %5d vertices  %8.2f mL (mask %.2f)  native DSC %.4f  start %.2f mm (HD95 %.2f)  %d iterations (%s)  %.2f s  %s%s\n",
+    std::printf("%-10s %5d vertices  %8.2f mL (mask %.2f)  native DSC %.4f  start %.2f mm (HD95 %.2f)  %d iterations (%s%s%s)  %.2f s  %s%s\n",
                 o.name.c_str(), f.vertices, f.volume_ml, f.mask_volume_ml, f.native_dsc, o.start_distance_mm, o.start_hd95_mm,
-                o.fit.iterations, recon::schedule_name(o.schedule),
+                o.fit.iterations, recon::schedule_name(o.schedule), o.extended_by == recon::ExtendedBy::none ? "" : ": ",
+                recon::extended_by_name(o.extended_by),
                 o.seconds(), outputs[k].c_str(),
                 o.report.fe_ready() ? "" : "  NOT FE-ready");
   }
@@ -49,7 +50,7 @@ int run_reconstruct(int argc, char** argv) {
     recon::ReconstructOptions options;
     Limits limits;
     int threads = 0, log_every = 10, iterations = -1;
-    bool force = false, no_separate = false;
+    bool force = false, no_separate = false, no_extend_folded = false;
     ArgParser args("reconstruct",
                    "The main job (the paper's hybrid inference): for each organ of a label map, the trained network\n"
                    "predicts the sphere template's deformation from the organ's initial surface (hot start), then the\n"
@@ -86,6 +87,10 @@ int run_reconstruct(int argc, char** argv) {
     args.option("seed", 0, "S", "seed of the input points and the refinement's samples", &options.seed);
     args.option("threads", 0, "N", "worker threads (0: all cores)", &threads, Range::at_least(0));
     limit_options(args, limits, {LimitKind::image, LimitKind::voxels, LimitKind::elements});
+    args.flag("no-extend-folded",
+              "without --iterations: do not refine again with the cold fit's iterations an organ whose short "
+              "refinement folded (crossing faces untangled at its end)",
+              &no_extend_folded);
     args.flag("no-separate", "do not keep the organs apart (no exclusion term, no contact repair)", &no_separate);
     args.flag("force", "replace existing output files", &force);
     if (!args.parse(argc, argv, 2)) return 0;
@@ -103,7 +108,9 @@ int run_reconstruct(int argc, char** argv) {
       options.far_start_voxels = 0;
       options.far_start_hd95_voxels = 0;
       options.min_native_dsc = 0;
+      options.extend_folded = false;
     }
+    if (no_extend_folded) options.extend_folded = false;
     options.separate_organs = !no_separate;
     options.max_voxels = limits.voxels;
     options.refine.log_every = log_path.empty() ? 0 : log_every;

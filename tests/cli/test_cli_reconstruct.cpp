@@ -104,13 +104,17 @@ TEST_CASE("reconstruct: a start far from the data gets the cold fit's iterations
   CHECK(start > 0);
   CHECK(start_hd95 > start);
   // Extended when either distance is past its threshold, or the short refinement ended below
-  // native DSC 0.98 (then measured).
+  // native DSC 0.98 (then measured) or folded (its crossing face pairs reported).
   const double hot_dsc = d.at("hot_native_dsc").as_number();
+  const int hot_folds = d.at("hot_folded_pairs").as_int();
   const bool far = start > voxel || start_hd95 > 3 * voxel;
   CHECK((hot_dsc > 0) == !far);
-  const bool extended = far || hot_dsc < 0.98;
+  const bool extended = far || hot_dsc < 0.98 || hot_folds > 0;
   CHECK(d.at("schedule").as_string() == (extended ? "extended" : "hot"));
   CHECK(d.at("iterations").as_int() == (extended ? 1000 : 100));
+  const std::string by = d.at("extended_by").as_string();
+  CHECK(by == (start > voxel ? "start_mean" : start_hd95 > 3 * voxel ? "start_hd95" : hot_dsc < 0.98 ? "native_dsc"
+               : hot_folds > 0 ? "folded" : ""));
   // A threshold of a tenth of a voxel: this start is far.
   const auto [t, t_out] = organ(" --far-start 0.1", "tenth");
   REQUIRE(start > 0.1 * voxel);
@@ -118,13 +122,21 @@ TEST_CASE("reconstruct: a start far from the data gets the cold fit's iterations
   CHECK(t.at("start_distance_mm").as_number() == doctest::Approx(start));
   CHECK(t.at("schedule").as_string() == "extended");
   CHECK(t.at("iterations").as_int() == 1000);
-  CHECK(t_out.find("1000 iterations (extended)") != std::string::npos);
+  CHECK(t.at("extended_by").as_string() == "start_mean");
+  CHECK(t_out.find("1000 iterations (extended: start_mean)") != std::string::npos);
   // The HD95's threshold alone, at a tenth of a voxel: far too.
   const auto [h, h_out] = organ(" --far-start 0 --far-start-hd95 0.1 --min-native-dsc 0", "hd95");
   CHECK(h.at("far_start_mm").as_number() == 0);
   CHECK(h.at("far_start_hd95_mm").as_number() == doctest::Approx(0.1 * voxel).epsilon(1e-4));
   CHECK(h.at("schedule").as_string() == "extended");
   CHECK(h.at("iterations").as_int() == 1000);
+  CHECK(h.at("extended_by").as_string() == "start_hd95");
+  // Every rule off: the short refinement alone, whatever it ends with.
+  const auto [o, o_out] = organ(" --far-start 0 --far-start-hd95 0 --min-native-dsc 0 --no-extend-folded", "off");
+  CHECK(o.at("schedule").as_string() == "hot");
+  CHECK(o.at("iterations").as_int() == 100);
+  CHECK(o.at("extended_by").as_string().empty());
+  CHECK(o_out.find("100 iterations (hot)") != std::string::npos);
   // --iterations is exact, whatever --far-start says.
   const auto [e, e_out] = organ(" --far-start 0.1 --iterations 20", "exact");
   CHECK(e.at("iterations").as_int() == 20);
@@ -135,6 +147,7 @@ TEST_CASE("reconstruct: a start far from the data gets the cold fit's iterations
   const auto help = run_cli("reconstruct --help");
   CHECK(help.out.find("--far-start") != std::string::npos);
   CHECK(help.out.find("--far-start-hd95") != std::string::npos);
+  CHECK(help.out.find("--no-extend-folded") != std::string::npos);
   CHECK(help.out.find("default: -1") == std::string::npos);
   const auto bad = run_cli("reconstruct " + common + " --far-start -1 --out-dir " + (f / "bad"));
   CHECK(bad.exit_code == 2);

@@ -62,6 +62,7 @@ TEST_CASE("reconstruct: a phantom pelvis (organs 0.5 mm apart) comes out FE-read
   hot.far_start_voxels = 0;
   hot.far_start_hd95_voxels = 0;
   hot.min_native_dsc = 0;
+  hot.extend_folded = false;
   const recon::Reconstruction r = recon::reconstruct(subject.labels, pelvis, model, hot, "phantom");
   REQUIRE(r.organs.size() == 3);
   for (int k = 0; k < 3; ++k) {
@@ -121,6 +122,7 @@ TEST_CASE("reconstruct: two labels that touch along a wavy, oblique interface do
   together.far_start_voxels = 0;
   together.far_start_hd95_voxels = 0;
   together.min_native_dsc = 0;
+  together.extend_folded = false;
   const recon::Reconstruction crossed = recon::reconstruct(labels, {{"left", 1}, {"right", 2}}, model, together, "touching");
   REQUIRE(crossed.contacts.size() == 1);
   CHECK(crossed.contacts[0].crossing_pairs > 100);
@@ -155,6 +157,9 @@ TEST_CASE("reconstruct: a start far from the data gets the extended schedule, a 
   CHECK(f.schedule == recon::RefineSchedule::extended);
   CHECK(f.fit.iterations == 30);
   CHECK(std::string(recon::schedule_name(f.schedule)) == "extended");
+  CHECK(n.extended_by == recon::ExtendedBy::none);
+  CHECK(f.extended_by == recon::ExtendedBy::start_mean);  // the first rule that holds
+  CHECK(std::string(recon::extended_by_name(f.extended_by)) == "start_mean");
   CHECK(f.report.fe_ready());
 
   // Either rule alone extends it: the mean's, or the HD95's (a part of the organ the start misses).
@@ -168,6 +173,7 @@ TEST_CASE("reconstruct: a start far from the data gets the extended schedule, a 
   for (const auto* o : {&by_mean, &by_hd95}) {
     const recon::OrganReconstruction r = recon::reconstruct(one_organ(true), {{"bladder", 1}}, model, *o, "lobed").organs[0];
     CHECK(r.schedule == recon::RefineSchedule::extended);
+    CHECK(r.extended_by == (o == &by_mean ? recon::ExtendedBy::start_mean : recon::ExtendedBy::start_hd95));
     CHECK(r.fit.iterations == 30);
   }
   // Neither rule, but the short refinement leaves the surface below the native DSC asked for:
@@ -179,17 +185,43 @@ TEST_CASE("reconstruct: a start far from the data gets the extended schedule, a 
   const recon::OrganReconstruction d = recon::reconstruct(one_organ(false), {{"bladder", 1}}, model, by_dsc, "ellipsoid").organs[0];
   CHECK(d.hot_native_dsc == doctest::Approx(geo::dice_against_mask(n.fit.mesh, n.input.initial.mask)));
   CHECK(d.schedule == recon::RefineSchedule::extended);
+  CHECK(d.extended_by == recon::ExtendedBy::native_dsc);
   CHECK(d.fit.iterations == 30);
   by_dsc.min_native_dsc = 0.9;
   const recon::OrganReconstruction k = recon::reconstruct(one_organ(false), {{"bladder", 1}}, model, by_dsc, "ellipsoid").organs[0];
   REQUIRE(k.hot_native_dsc > 0.9);
   CHECK(k.schedule == recon::RefineSchedule::hot);
   CHECK(k.fit.iterations == 10);
-  // Disabled (all three 0), or nothing to extend (the network alone; a budget no longer than the hot one).
+  // Neither start rule nor the DSC's, but the short refinement folds (crossing faces untangled at
+  // its end; the untrained model's rectum in the pelvis does): done again with the extended schedule, unless
+  // extend_folded is off. The hot run's folds are reported either way.
+  recon::ReconstructOptions by_fold = options;
+  by_fold.far_start_voxels = 0;
+  by_fold.far_start_hd95_voxels = 0;
+  by_fold.min_native_dsc = 0;
+  const geo::LabelMap pelvis_labels = phantom::generate_subject(5, 0).labels;
+  const recon::Reconstruction pelvis_r = recon::reconstruct(pelvis_labels, pelvis, model, by_fold, "phantom");
+  for (const auto& o : pelvis_r.organs)  // each organ by its own folds
+    CHECK((o.extended_by == recon::ExtendedBy::folded) == (o.hot_folded_pairs > 0));
+  const recon::OrganReconstruction& folded = pelvis_r.organs[2];
+  REQUIRE(folded.hot_folded_pairs > 0);
+  CHECK(folded.extended_by == recon::ExtendedBy::folded);
+  CHECK(folded.schedule == recon::RefineSchedule::extended);
+  CHECK(folded.fit.iterations == 30);
+  CHECK(folded.report.fe_ready());
+  by_fold.extend_folded = false;
+  const recon::OrganReconstruction kept = recon::reconstruct(pelvis_labels, pelvis, model, by_fold, "phantom").organs[2];
+  CHECK(kept.hot_folded_pairs == folded.hot_folded_pairs);
+  CHECK(kept.fit.self_intersections_fitted == folded.hot_folded_pairs);
+  CHECK(kept.extended_by == recon::ExtendedBy::none);
+  CHECK(kept.schedule == recon::RefineSchedule::hot);
+  CHECK(kept.fit.iterations == 10);
+  // Disabled (all four rules off), or nothing to extend (the network alone; a budget no longer than the hot one).
   recon::ReconstructOptions exact = options;
   exact.far_start_voxels = 0;
   exact.far_start_hd95_voxels = 0;
   exact.min_native_dsc = 0;
+  exact.extend_folded = false;
   const recon::OrganReconstruction e = recon::reconstruct(one_organ(true), {{"bladder", 1}}, model, exact, "lobed").organs[0];
   CHECK(e.schedule == recon::RefineSchedule::hot);
   CHECK(e.fit.iterations == 10);
@@ -235,3 +267,4 @@ TEST_CASE("reconstruct: the network alone, and bad requests") {
   CHECK_THROWS_WITH_AS(recon::reconstruct(subject.labels, {{"bladder", 9}}, model, {}, "phantom.nii.gz"),
                        doctest::Contains("phantom.nii.gz"), FileError);
 }
+
