@@ -17,7 +17,10 @@ calls it; run with /usr/bin/python3).
 import argparse, glob, hashlib, json, os, re, subprocess, sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-DEFAULT_PEER = os.path.normpath(os.path.join(HERE, '..', '..', '..', 'shared', 'peers', 'peer_fidelity.py'))
+# ../shared/peers beside the project (the project's root is HERE/..), as run_fidelity.sh finds
+# ../shared/data; PELVIMESH_SHARED_DATA (that data folder) moves both.
+_SHARED_DATA = os.environ.get('PELVIMESH_SHARED_DATA', os.path.join(HERE, '..', '..', 'shared', 'data'))
+DEFAULT_PEER = os.path.normpath(os.path.join(_SHARED_DATA, '..', 'peers', 'peer_fidelity.py'))
 
 
 def placements(root):
