@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <sstream>
 
 #include "geometry/metrics.h"
@@ -258,8 +259,51 @@ void fig6(std::ostringstream& out, const Aggregates& a) {
     for (int it : checkpoints)
       out << join_row({std::to_string(it), cell(cold_dsc, it), cell(hot_dsc, it), cell(cold_dist, it), cell(hot_dist, it)});
     out << "\n";
+    const auto mean_curve = [](const std::map<int, std::vector<double>>& curve) {
+      std::map<int, double> m;
+      for (const auto& [it, v] : curve)
+        if (!v.empty()) m[it] = stats::summarize(v).mean;
+      return m;
+    };
+    const ConvergenceRatio r = convergence_ratio(mean_curve(hot_dist), mean_curve(cold_dist));
+    if (r.hot_iteration >= 0) {
+      out << "On the mean distance curves, the hot start is within 2 % of its final distance (" << format_value(r.target_mm)
+          << " mm) at iteration " << r.hot_iteration << "; ";
+      if (r.cold_reaches())
+        out << "the cold start reaches that distance at iteration " << r.cold_iteration << ": ratio "
+            << format_value(r.ratio()) << " (issue 16 asks <= 1/5: " << (r.ratio() <= 0.2 ? "met" : "not met") << ").\n\n";
+      else
+        out << "the cold start never reaches that distance (issue 16's <= 1/5: met).\n\n";
+    }
   }
 }
+
+}  // namespace
+
+double ConvergenceRatio::ratio() const {
+  if (cold_iteration < 0) return 0;  // the cold start never gets there
+  if (cold_iteration == 0) return hot_iteration == 0 ? 1 : std::numeric_limits<double>::infinity();
+  return static_cast<double>(hot_iteration) / cold_iteration;
+}
+
+ConvergenceRatio convergence_ratio(const std::map<int, double>& hot, const std::map<int, double>& cold) {
+  ConvergenceRatio r;
+  if (hot.empty() || cold.empty()) return r;
+  r.target_mm = 1.02 * hot.rbegin()->second;
+  for (const auto& [it, d] : hot)
+    if (d <= r.target_mm) {
+      r.hot_iteration = it;
+      break;
+    }
+  for (const auto& [it, d] : cold)
+    if (d <= r.target_mm) {
+      r.cold_iteration = it;
+      break;
+    }
+  return r;
+}
+
+namespace {
 
 void time_table(std::ostringstream& out, const Aggregates& a) {
   out << "## Time by method\n\n"

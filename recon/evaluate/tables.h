@@ -7,6 +7,8 @@
 // A table whose methods were not run says so in one line instead of being left out silently.
 #pragma once
 
+#include <map>
+
 #include <string>
 #include <vector>
 
@@ -30,6 +32,18 @@ struct TablesContext {
 std::string default_reference(const Aggregates& a);
 
 std::string tables_markdown(const Aggregates& a, const TablesContext& context);
+
+// Issue 16's Fig. 6 figure on two mean distance curves (iteration -> mm, ascending iterations):
+// the first iteration at which `hot` is within 2 % of its last value, and the first at which
+// `cold` reaches that distance (-1: it never does). Empty curves: both -1.
+struct ConvergenceRatio {
+  double target_mm = 0;  // 1.02 x hot's last value
+  int hot_iteration = -1, cold_iteration = -1;
+  bool cold_reaches() const { return cold_iteration >= 0; }
+  // hot / cold iterations: 0 when cold never reaches it; at iteration 0, 1 if hot is there too, else +inf.
+  double ratio() const;
+};
+ConvergenceRatio convergence_ratio(const std::map<int, double>& hot, const std::map<int, double>& cold);
 
 // "0.0055** (0.0048–0.0062)": 4 significant digits; stars from `test` when given.
 std::string mean_ci_cell(const stats::Summary& s, const stats::PairedTest* test);

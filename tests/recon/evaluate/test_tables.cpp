@@ -1,5 +1,6 @@
 #include <doctest/doctest.h>
 
+#include <map>
 #include <sstream>
 #include <vector>
 
@@ -79,4 +80,27 @@ TEST_CASE("tables: number format") {
   stats::PairedTest t;
   t.p = 0.003;
   CHECK(eval::mean_ci_cell(s, &t) == "0.5** (0.25–0.75)");
+}
+
+TEST_CASE("tables: Fig. 6's ratio, hot within 2 % of its final distance against the cold start reaching it") {
+  // hot: 1.0 -> 0.5 at 10, 0.505 at 20 (within 2 % of its last value, 0.5), 0.5 at 30.
+  const std::map<int, double> hot{{0, 1.0}, {10, 0.52}, {20, 0.505}, {30, 0.5}};
+  // cold reaches 0.51 (1.02 x 0.5) first at iteration 100.
+  const std::map<int, double> cold{{0, 3.0}, {50, 0.6}, {100, 0.51}, {200, 0.4}};
+  const eval::ConvergenceRatio r = eval::convergence_ratio(hot, cold);
+  CHECK(r.target_mm == doctest::Approx(0.51));
+  CHECK(r.hot_iteration == 20);
+  CHECK(r.cold_iteration == 100);
+  CHECK(r.ratio() == doctest::Approx(0.2));
+  // A cold start that never gets there; an empty curve.
+  const eval::ConvergenceRatio never = eval::convergence_ratio(hot, {{0, 3.0}, {100, 0.9}});
+  CHECK_FALSE(never.cold_reaches());
+  CHECK(never.ratio() == 0);
+  CHECK(eval::convergence_ratio({}, cold).hot_iteration == -1);
+  // The synthetic rows' tables say it for each organ with curves.
+  const eval::Aggregates a(test::synthetic_rows());
+  eval::TablesContext c;
+  c.reference = eval::default_reference(a);
+  const std::string md = eval::tables_markdown(a, c);
+  CHECK(md.find("within 2 % of its final distance") != std::string::npos);
 }
