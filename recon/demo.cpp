@@ -41,7 +41,10 @@ std::pair<geo::Mesh, int> surface_of(DemoMethod method, const InitialSurface& in
     case DemoMethod::marching_cubes:
     case DemoMethod::slice_interpolation: return {initial.mesh, 0};
     case DemoMethod::marching_cubes_taubin: return {geo::smooth(initial.mesh, geo::Smoother::taubin), 0};
-    case DemoMethod::fit: return {fit_template(initial.mesh, options.fit, &initial.mask).mesh, options.fit.iterations};
+    case DemoMethod::fit: {
+      const FitResult fit = fit_template(initial.mesh, options.fit, &initial.mask);
+      return {fit.mesh, fit.iterations_run};
+    }
     case DemoMethod::hybrid: break;
   }
   throw InternalError("demo: the hybrid row is made for the whole patient");
@@ -113,7 +116,7 @@ DemoPatient demo_patient(const geo::LabelMap& labels, const std::vector<OrganReq
       DemoResult r;
       r.method = DemoMethod::hybrid;
       r.mesh = h.fit.mesh;
-      r.iterations = h.fit.iterations;
+      r.iterations = h.fit.iterations_run;
       r.seconds = h.seconds();
       r.warnings = h.input.initial.warnings;
       measure(r, h.input.initial.mask, truth, options);

@@ -1,6 +1,7 @@
 #include "recon/fit.h"
 
 #include <chrono>
+#include <cmath>
 #include <memory>
 #include <sstream>
 
@@ -74,12 +75,11 @@ std::string convergence_csv_rows(const std::string& organ, const std::vector<Fit
   return csv.str();
 }
 
-FitResult fit_template(const geo::Mesh& initial, const FitOptions& options, const geo::Mask* mask,
-                       const geo::MatX3d* start, const FitProgress& progress) {
-  if (options.iterations < 0) throw InputError("fit: iterations must be >= 0");
-  if (options.coarse_levels < 0) throw InputError("fit: coarse levels must be >= 0");
-  if (!(options.final_lr_factor > 0 && options.final_lr_factor <= 1))
-    throw InputError("fit: the final learning-rate factor must be in (0, 1]");
+namespace {
+
+// One run of the schedule (fit_template adds the retry).
+FitResult fit_once(const geo::Mesh& initial, const FitOptions& options, const geo::Mask* mask, const geo::MatX3d* start,
+                   const FitProgress& progress) {
   const auto t0 = std::chrono::steady_clock::now();
   FitResult result;
   Rng rng(options.seed);
@@ -213,7 +213,36 @@ FitResult fit_template(const geo::Mesh& initial, const FitOptions& options, cons
     if (options.log_observer) options.log_observer(options.iterations, result.mesh);
   }
   result.iterations = options.iterations;
+  result.iterations_run = options.iterations;
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return result;
+}
+
+}  // namespace
+
+FitResult fit_template(const geo::Mesh& initial, const FitOptions& options, const geo::Mask* mask,
+                       const geo::MatX3d* start, const FitProgress& progress) {
+  if (options.iterations < 0) throw InputError("fit: iterations must be >= 0");
+  if (options.coarse_levels < 0) throw InputError("fit: coarse levels must be >= 0");
+  if (!(options.final_lr_factor > 0 && options.final_lr_factor <= 1))
+    throw InputError("fit: the final learning-rate factor must be in (0, 1]");
+  if (!(options.min_native_dsc >= 0)) throw InputError("fit: the minimum native DSC must be >= 0");
+  if (!(options.retry_factor >= 1 && options.retry_factor <= 100))
+    throw InputError("fit: the retry factor must be in [1, 100]");
+  FitResult first = fit_once(initial, options, mask, start, progress);
+  const int longer = static_cast<int>(std::lround(options.iterations * options.retry_factor));
+  if (!mask || options.min_native_dsc <= 0 || longer <= options.iterations ||
+      first.final_terms.dsc >= options.min_native_dsc)
+    return first;
+  FitOptions again_options = options;
+  again_options.iterations = longer;
+  FitResult again = fit_once(initial, again_options, mask, start, progress);
+  const bool keep = again.final_terms.dsc >= first.final_terms.dsc && again.self_intersections <= first.self_intersections;
+  const double first_dsc = first.final_terms.dsc, seconds = first.seconds + again.seconds;
+  FitResult result = keep ? std::move(again) : std::move(first);
+  result.retry = {.ran = true, .kept = keep, .first_native_dsc = first_dsc, .iterations = longer};
+  result.iterations_run = options.iterations + longer;
+  result.seconds = seconds;
   return result;
 }
 

@@ -110,6 +110,13 @@ struct FitOptions {
   // The other organs of the same patient to stay out of (optim/losses/exclusion_loss.h; null:
   // none); make_fit_target puts them in the target.
   std::shared_ptr<const optim::ExclusionFields> exclusion;
+  // A fit that ends below this native DSC against its mask has not converged onto what the mask
+  // knows: it is run again from the same start with retry_factor x the iterations (same seed,
+  // same schedule stretched), and the rerun is kept unless its DSC is lower or it leaves more
+  // self-intersections. Needs the mask; 0: never, above 1: always. On the real uterus this is what reaches 0.98 at
+  // every placement (docs/fidelity.md); on the phantoms the default fit never ends below it.
+  double min_native_dsc = 0.98;
+  double retry_factor = 2.0;
 };
 
 struct FitLogRow {
@@ -138,7 +145,15 @@ struct FitResult {
   bool polished = false;               // the polish after the final untangling was kept
   int untangled_vertices = 0;          // vertex moves of untangling, summed over the events
   double untangle_displacement = 0;    // largest move of one untangling, canonical units
-  double seconds = 0;
+  double seconds = 0;                  // both runs when retried
+  // FitOptions::min_native_dsc: whether the first run ended below it and was run again.
+  struct Retry {
+    bool ran = false;               // the first run ended below min_native_dsc
+    bool kept = false;              // the rerun is the result (else the first run is)
+    double first_native_dsc = -1;   // the first run's native DSC (when ran)
+    int iterations = 0;             // the rerun's iterations (when ran)
+  } retry;
+  int iterations_run = 0;  // every iteration run, both runs when retried (iterations: the result's)
 };
 
 // What a template is fitted to, built once per organ: the canonical frame of the initial surface
@@ -161,7 +176,8 @@ using FitProgress = std::function<void(int, double)>;
 // start    optional canonical start positions for the template (hot start), #V x 3; it replaces
 //          start_shape, and coarse_levels unless coarse_from_start
 // The final objective terms (final_terms) are those of the output positions (after untangling
-// and polishing).
+// and polishing). With a retry (FitOptions::min_native_dsc) progress and log_observer see the
+// first run, then the rerun from iteration 0; log holds the kept run's rows.
 FitResult fit_template(const geo::Mesh& initial, const FitOptions& options, const geo::Mask* mask = nullptr,
                        const geo::MatX3d* start = nullptr, const FitProgress& progress = {});
 

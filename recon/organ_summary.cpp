@@ -36,4 +36,13 @@ Json to_json(const SurfaceFacts& f) {
   return j;
 }
 
+Json to_json(const FitResult::Retry& retry) {
+  if (!retry.ran) return Json();
+  Json j = Json::object();
+  j["first_native_dsc"] = retry.first_native_dsc;
+  j["iterations"] = retry.iterations;
+  j["kept"] = retry.kept;
+  return j;
+}
+
 }  // namespace pm::recon

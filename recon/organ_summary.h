@@ -5,6 +5,7 @@
 #include "geometry/image.h"
 #include "geometry/mesh.h"
 #include "geometry/mesh_checks.h"
+#include "recon/fit.h"
 
 namespace pm::recon {
 
@@ -18,5 +19,9 @@ struct SurfaceFacts {
 
 SurfaceFacts surface_facts(const geo::Mesh& mesh, const geo::Mask& mask);
 Json to_json(const SurfaceFacts& facts);
+
+// A fit's retry below FitOptions::min_native_dsc, for the JSON summaries of fit and reconstruct:
+// null when the first run reached it, else {first_native_dsc, iterations, kept}.
+Json to_json(const FitResult::Retry& retry);
 
 }  // namespace pm::recon

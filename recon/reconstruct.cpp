@@ -104,6 +104,7 @@ FitOptions hot_start_refinement(int iterations) {
   o.iterations = iterations;
   o.coarse_levels = 0;  // ignored with a start; said for the reader
   o.final_lr_factor = 0.1;  // docs/reconstruct.md: closer than a constant rate, measured
+  o.min_native_dsc = 0;     // reconstruct's own rule (ReconstructOptions::min_native_dsc) decides
   return o;
 }
 
@@ -205,6 +206,7 @@ Reconstruction reconstruct(const geo::LabelMap& labels, const std::vector<OrganR
         fit.iterations = options.extended_iterations;
         fit.coarse_from_start = options.extended_coarse_levels > 0;
         fit.coarse_levels = options.extended_coarse_levels;
+        fit.min_native_dsc = options.min_native_dsc;  // the cold fit's retry, as `fit` has it
       }
       fit.seed = options.seed;
       fit.template_level = model.template_level;

@@ -16,7 +16,8 @@ Json organ_json(const OrganReconstruction& o, const std::string& output) {
   j["organ_known_to_model"] = o.known;
   j["output"] = output;
   j["surface"] = to_json(surface_facts(o.fit.mesh, o.input.initial.mask));
-  j["iterations"] = o.fit.iterations;
+  j["iterations"] = o.fit.iterations_run;
+  j["retried_below_dsc"] = to_json(o.fit.retry);  // the extended run's own retry (FitOptions::min_native_dsc)
   j["schedule"] = schedule_name(o.schedule);
   j["start_distance_mm"] = o.start_distance_mm;
   j["start_hd95_mm"] = o.start_hd95_mm;

@@ -94,6 +94,7 @@ int run_evaluate(int argc, char** argv) {
       method.fit.template_level = 3;
       method.fit.coarse_levels = 1;
       method.fit.target_points = 1500;
+      method.fit.min_native_dsc = 0;  // fixed budgets
       method.curve_every = 10;
       method.measure.cd_samples = method.measure.distance_samples = 1500;
       method.measure.curve_samples = 500;

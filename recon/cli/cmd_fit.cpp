@@ -1,6 +1,7 @@
 // pelvimesh fit: cold-start reconstruction of one or more organs from a label map by deforming an
 // icosphere template (by default stretched along the organ's principal axes, coarse levels first)
 // with the shared objective (recon/fit.h, docs/fit.md).
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -57,7 +58,8 @@ int run_fit(int argc, char** argv) {
     std::string optimizer = options.optimizer == recon::Optimizer::adam ? "adam" : "sgd";
     std::string start_shape = options.start_shape == recon::FitStart::ellipsoid ? "ellipsoid" : "sphere";
     std::string target_surface = recon::default_fit_target == recon::SurfaceMethod::slice_interpolation ? "interpolated" : "mc";
-    int threads = 0, log_every = 10;
+    int threads = 0, log_every = 10, iterations = -1;
+    double min_native_dsc = -1;
     Limits limits;
     bool strict = false, force = false, no_untangle = false, paper_objective = false;
     std::string data_source = options.data == recon::FitData::mask_staircase ? "mask" : "surface";
@@ -73,7 +75,17 @@ int run_fit(int argc, char** argv) {
     args.positional("MASK", "label map (.nii / .nii.gz)", &inputs);
     args.option("label", 0, "N[,M...]", "one organ made of these labels", &label);
     args.option("labels", 0, "NAME=N,...", "several organs, e.g. bladder=1,uterus=2,rectum=3", &labels);
-    args.option("iterations", 0, "N", "optimisation steps", &options.iterations, Range::at_least(0));
+    args.option("iterations", 0, "N",
+                "optimisation steps (default " + std::to_string(options.iterations) + ", and a fit that ends below "
+                "--min-native-dsc runs again with " +
+                    std::to_string(static_cast<int>(options.iterations * options.retry_factor)) +
+                    "); given, exactly N unless --min-native-dsc is given too",
+                &iterations, Range::at_least(0));
+    args.option("min-native-dsc", 0, "D",
+                "a fit that ends below native DSC D against its mask runs again from the start with " +
+                    number_text(options.retry_factor) + "x the iterations (default " + number_text(options.min_native_dsc) +
+                    "; 0: never)",
+                &min_native_dsc, Range::at_least(0));
     args.option("template-level", 0, "L", "icosphere level of the template (4: 2562 vertices)", &options.template_level,
                 Range::between(1, 6));
     args.option("optimizer", 0, "NAME", "adam or sgd (momentum " + number_text(options.momentum) + ")", &optimizer);
@@ -119,6 +131,11 @@ int run_fit(int argc, char** argv) {
     args.flag("strict", "fail when a mask has several components", &strict);
     args.flag("force", "replace existing output files", &force);
     if (!args.parse(argc, argv, 2)) return 0;
+    if (iterations >= 0) {  // asked for: exactly that many, unless a DSC is asked for too
+      options.iterations = iterations;
+      options.min_native_dsc = 0;
+    }
+    if (min_native_dsc >= 0) options.min_native_dsc = min_native_dsc;
     const std::vector<Organ> organs = parse_organs(label, labels);
     if (optimizer == "adam") options.optimizer = recon::Optimizer::adam;
     else if (optimizer == "sgd") options.optimizer = recon::Optimizer::sgd_momentum;
@@ -175,9 +192,13 @@ int run_fit(int argc, char** argv) {
       for (const auto& w : initial.warnings) warnings_seen.push_back(organ.name + ": warning: " + w);
       recon::FitProgress progress;
       if (terminal)
-        progress = [&](int it, double loss) {
-          if (it % 25 == 0) std::fprintf(stderr, "\rpelvimesh fit: %s %d/%d  loss %.5g   ", organ.name.c_str(), it,
-                                         options.iterations, loss);
+        progress = [&, previous = -1, rerun = false](int it, double loss) mutable {
+          rerun = rerun || it < previous;  // the retry below --min-native-dsc starts again at 0
+          previous = it;
+          const int total = rerun ? static_cast<int>(std::lround(options.iterations * options.retry_factor)) : options.iterations;
+          if (it % 25 == 0)
+            std::fprintf(stderr, "\rpelvimesh fit: %s %s%d/%d  loss %.5g   ", organ.name.c_str(), rerun ? "again " : "", it,
+                         total, loss);
         };
       recon::FitResult fit = recon::fit_template(initial.mesh, options, &initial.mask, nullptr, progress);
       if (terminal) std::fprintf(stderr, "\r%*s\r", 70, "");
@@ -191,14 +212,24 @@ int run_fit(int argc, char** argv) {
       }
       if (!facts.report.fe_ready())
         warnings_seen.push_back(organ.name + ": warning: the result is not FE-ready: " + facts.report.summary());
-      std::printf("%-10s %5d vertices  %8.2f mL (mask %.2f)  native DSC %.4f  loss %.4g  %d iterations  %.2f s%s\n",
+      std::string again;
+      if (fit.retry.ran) {
+        std::ostringstream a;
+        a.precision(4);
+        a << std::fixed << " (" << fit.retry.iterations << " of them a rerun: the first ended at native DSC "
+          << fit.retry.first_native_dsc << (fit.retry.kept ? ")" : "; the first kept)");
+        again = a.str();
+      }
+      std::printf("%-10s %5d vertices  %8.2f mL (mask %.2f)  native DSC %.4f  loss %.4g  %d iterations%s  %.2f s%s\n",
                   organ.name.c_str(), facts.vertices, facts.volume_ml, facts.mask_volume_ml, facts.native_dsc,
-                  fit.final_terms.total, fit.iterations, fit.seconds, facts.report.fe_ready() ? "" : "  NOT FE-ready");
+                  fit.final_terms.total, fit.iterations_run, again.c_str(), fit.seconds,
+                  facts.report.fe_ready() ? "" : "  NOT FE-ready");
       Json j = recon::to_json(facts);
       j["organ"] = organ.name;
       j["labels"] = Json::array_of(organ.labels);
       j["output"] = outputs[k];
-      j["iterations"] = fit.iterations;
+      j["iterations"] = fit.iterations_run;
+      j["retried_below_dsc"] = recon::to_json(fit.retry);
       j["final_loss"] = fit.final_terms.total;
       j["final_chamfer"] = fit.final_terms.chamfer;
       j["seconds"] = fit.seconds;

@@ -32,10 +32,10 @@ void print_reconstruction(const recon::Reconstruction& r, const recon::TrainedMo
   for (std::size_t k = 0; k < r.organs.size(); ++k) {
     const recon::OrganReconstruction& o = r.organs[k];
     const recon::SurfaceFacts f = recon::surface_facts(o.fit.mesh, o.input.initial.mask);
-    std::printf("%-10s %5d vertices  %8.2f mL (mask %.2f)  native DSC %.4f  start %.2f mm (HD95 %.2f)  %d iterations (%s%s%s)  %.2f s  %s%s\n",
+    std::printf("%-10s %5d vertices  %8.2f mL (mask %.2f)  native DSC %.4f  start %.2f mm (HD95 %.2f)  %d iterations (%s%s%s%s)  %.2f s  %s%s\n",
                 o.name.c_str(), f.vertices, f.volume_ml, f.mask_volume_ml, f.native_dsc, o.start_distance_mm, o.start_hd95_mm,
-                o.fit.iterations, recon::schedule_name(o.schedule), o.extended_by == recon::ExtendedBy::none ? "" : ": ",
-                recon::extended_by_name(o.extended_by),
+                o.fit.iterations_run, recon::schedule_name(o.schedule), o.extended_by == recon::ExtendedBy::none ? "" : ": ",
+                recon::extended_by_name(o.extended_by), o.fit.retry.ran ? "; run again below the native DSC" : "",
                 o.seconds(), outputs[k].c_str(),
                 o.report.fe_ready() ? "" : "  NOT FE-ready");
   }

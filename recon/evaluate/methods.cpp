@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <sstream>
+#include <utility>
 
 #include "common/error.h"
 #include "geometry/icosphere.h"
@@ -35,13 +36,17 @@ recon::InitialSurfaceOptions surface_options(recon::SurfaceMethod method) {
 // A fit with a curve point every `every` iterations (and at the end) against the reference.
 recon::FitResult logged_fit(const recon::InitialSurface& initial, recon::FitOptions fit, const geo::MatX3d* start,
                             const Reference& ref, const MethodOptions& options, std::vector<CurvePoint>& curve) {
+  std::vector<CurvePoint> first_run;  // a retry below the native DSC starts again at iteration 0
   if (options.curve_every > 0 && ref.truth) {
     fit.log_every = options.curve_every;
     fit.log_observer = [&](int iteration, const geo::Mesh& world) {
+      if (iteration == 0 && !curve.empty()) first_run = std::exchange(curve, {});
       curve.push_back(measure_curve_point(iteration, world, ref, options.measure));
     };
   }
-  return recon::fit_template(initial.mesh, fit, &initial.mask, start);
+  recon::FitResult result = recon::fit_template(initial.mesh, fit, &initial.mask, start);
+  if (result.retry.ran && !result.retry.kept) curve = std::move(first_run);  // the curve of the surface kept
+  return result;
 }
 
 }  // namespace
@@ -197,7 +202,7 @@ MethodRun run_method(const MethodSpec& method, OrganData& organ, const std::stri
       const auto t1 = Clock::now();
       const recon::FitResult fitted = logged_fit(initial, options.fit, nullptr, ref, options, run.curve);
       run.mesh = fitted.mesh;
-      run.iterations = fitted.iterations;
+      run.iterations = fitted.iterations_run;
       run.seconds = since(t1);
       run.ls_before = geo::icosphere(options.fit.template_level).V;
       return run;
@@ -261,7 +266,7 @@ HybridRuns run_hybrid(const MethodSpec& method, const geo::LabelMap& labels, con
       const recon::OrganReconstruction& o = r.organs[k];
       MethodRun run;
       run.mesh = o.fit.mesh;
-      run.iterations = o.fit.iterations;
+      run.iterations = o.fit.iterations_run;
       run.ls_before = sphere;
       run.seconds = o.seconds() + r.seconds_contacts / static_cast<double>(r.organs.size());
       out.runs[index[k]] = std::move(run);

@@ -41,6 +41,8 @@ void hash_fit_options(Hash64& h, const FitOptions& o) {
   h.add(o.untangle_every);
   h.add(o.polish_iterations);
   h.add(o.polish_lr_scale);
+  h.add(o.min_native_dsc);
+  h.add(o.retry_factor);
 }
 
 void hash_surface_options(Hash64& h, const InitialSurfaceOptions& o) {
@@ -186,7 +188,11 @@ PseudoLabel pseudo_label(const InitialSurface& initial, const std::string& key, 
     meta["frame"]["scale"] = pl.frame.scale;
     meta["final_terms"] = terms_json(pl.final_terms);
     meta["self_intersections"] = pl.self_intersections;
-    meta["iterations"] = fit.iterations;
+    meta["iterations"] = fit.iterations_run;
+    if (fit.retry.ran) {  // FitOptions::min_native_dsc
+      meta["retry_first_native_dsc"] = fit.retry.first_native_dsc;
+      meta["retry_kept"] = fit.retry.kept;
+    }
     meta["seconds"] = fit.seconds;
     const ad::Parameter<double> p("canonical", pl.canonical);
     ad::save_parameters<double>(path, {&p}, meta.dump());

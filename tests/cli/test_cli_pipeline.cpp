@@ -188,4 +188,23 @@ TEST_CASE("fit: usage errors, and a short run whose JSON summary and convergence
   CHECK(std::stod(paper_rows[1][6]) > 0);    // normal
   CHECK(std::stod(paper_rows[1][7]) == 0);   // |Laplacian| off
   CHECK(std::stod(paper_rows[1][8]) == 0);   // normal consistency off
+
+  // --iterations N alone is exactly N (above: no rerun, "retried_below_dsc" null). With
+  // --min-native-dsc a fit below it runs again with twice the iterations; above 1 every fit is.
+  CHECK(organ.at("retried_below_dsc").is_null());
+  auto again = run_cli("fit " + mask + " --label 2 --iterations 30 --template-level 3 --min-native-dsc 1.5 -o " +
+                       (dir / "again.stl") + " --json " + (dir / "again.json"));
+  REQUIRE(again.exit_code == 0);
+  CHECK(again.out.find("90 iterations (60 of them a rerun: the first ended at native DSC") != std::string::npos);
+  const pm::Json again_summary = pm::Json::read(dir / "again.json");
+  const pm::Json& a = again_summary.at("organs").elements()[0];
+  CHECK(a.at("iterations").as_int() == 90);
+  const pm::Json& retry = a.at("retried_below_dsc");
+  CHECK(retry.at("iterations").as_int() == 60);
+  CHECK(retry.at("first_native_dsc").as_number() > 0.5);
+  CHECK(retry.at("first_native_dsc").as_number() < 1.0);
+  CHECK(retry.at("kept").is_bool());
+  CHECK(a.at("fe_ready").as_bool());
+  CHECK(run_cli("fit " + mask + " --label 2 --min-native-dsc -1 -o " + (dir / "bad.stl")).exit_code == 2);
+  CHECK_FALSE(fs::exists(dir / "bad.stl"));
 }

@@ -1,4 +1,6 @@
 #include <doctest/doctest.h>
+#include <vector>
+
 
 #include "common/error.h"
 #include "geometry/inside.h"
@@ -173,6 +175,102 @@ TEST_CASE("fidelity (issue 18, looser than docs/fidelity.md): the default fit is
     }
   }
   CHECK(fit_sum < 0.85 * slicer_sum);
+}
+
+// The retry test's fits: small and short. Each FitOptions is made here rather than copied from
+// another in the test: with GCC 12.2 at -O2/-O3 (-march=native), `FitOptions b = a;` in that test
+// case gave b Laplacian and normal weights of 1 (correct at -O0 and with -fno-tree-slp-vectorize;
+// not reproduced outside that function; valgrind clean). Noted in docs/fidelity.md.
+namespace {
+
+recon::FitOptions small_fit(int iterations, double min_native_dsc) {
+  recon::FitOptions o;
+  o.iterations = iterations;
+  o.template_level = 3;
+  o.coarse_levels = 1;
+  o.target_points = 2000;
+  o.min_native_dsc = min_native_dsc;
+  return o;
+}
+
+}  // namespace
+
+TEST_CASE("fit: a fit that ends below min_native_dsc runs again from its start with retry_factor x the iterations") {
+  const geo::Mask mask = ellipsoid_mask();
+  const recon::InitialSurface initial = recon::initial_surface(mask, "ellipsoid");
+  const recon::FitOptions plain = small_fit(60, 0), longer = small_fit(120, 0);
+  REQUIRE(longer.objective.weights.laplacian == plain.objective.weights.laplacian);
+  REQUIRE(longer.objective.weights.normal == plain.objective.weights.normal);
+  const recon::FitResult short_run = recon::fit_template(initial.mesh, plain, &initial.mask);
+  const recon::FitResult long_run = recon::fit_template(initial.mesh, longer, &initial.mask);
+  CHECK_FALSE(short_run.retry.ran);
+  CHECK(short_run.iterations_run == 60);
+
+  // Above 1 every surface is below it: the rerun happens, from the same start and seed.
+  recon::FitOptions always = small_fit(60, 1.5);
+  always.log_every = 20;
+  std::vector<int> seen;
+  const recon::FitResult r = recon::fit_template(initial.mesh, always, &initial.mask, nullptr,
+                                                 [&](int it, double) { seen.push_back(it); });
+  REQUIRE(r.retry.ran);
+  CHECK(r.retry.iterations == 120);
+  CHECK(r.iterations_run == 180);
+  CHECK(r.retry.first_native_dsc == short_run.final_terms.dsc);
+  CHECK(r.retry.kept == (long_run.final_terms.dsc >= short_run.final_terms.dsc));
+  const recon::FitResult& expected = r.retry.kept ? long_run : short_run;
+  CHECK(r.mesh.V == expected.mesh.V);  // exactly the run it kept
+  CHECK(r.iterations == expected.iterations);
+  CHECK(r.log.back().iteration == expected.iterations);  // the kept run's rows
+  REQUIRE(seen.size() == 180u);  // progress sees the first run, then the rerun from 0
+  CHECK(seen[59] == 59);
+  CHECK(seen[60] == 0);
+  CHECK(seen.back() == 119);
+  CHECK(r.seconds >= short_run.seconds * 0.5);
+
+  // Reached: no rerun, the same bytes as with the rule off. Without a mask: nothing to measure.
+  const recon::FitOptions reached = small_fit(60, 0.5);
+  const recon::FitResult q = recon::fit_template(initial.mesh, reached, &initial.mask);
+  CHECK(short_run.final_terms.dsc > 0.5);
+  CHECK_FALSE(q.retry.ran);
+  CHECK(q.mesh.V == short_run.mesh.V);
+  const recon::FitResult no_mask = recon::fit_template(initial.mesh, always);
+  CHECK_FALSE(no_mask.retry.ran);
+  CHECK(no_mask.iterations_run == 60);
+
+  recon::FitOptions bad = small_fit(60, -0.1);
+  CHECK_THROWS_AS(recon::fit_template(initial.mesh, bad, &initial.mask), InputError);
+  bad = small_fit(60, 0.98);
+  bad.retry_factor = 0.5;
+  CHECK_THROWS_AS(recon::fit_template(initial.mesh, bad, &initial.mask), InputError);
+}
+
+TEST_CASE("fidelity: the real uterus where 1000 iterations end below native DSC 0.98 is fitted again and reaches it, closer to the truth" *
+          pm::test::needs_shared_data() * pm::test::not_under_sanitizers()) {
+  // Placements 1 and 2 of bench_fidelity's 8 (docs/fidelity.md): the first run ends at 0.977 and 0.979.
+  const geo::Mesh mesh = geo::read_mesh(test::shared_data("real/meshes/hra_female_uterus.stl"));
+  for (int k : {1, 2}) {
+    CAPTURE(k);
+    const phantom::PlacedAnatomy placed = phantom::place({&mesh}, {1}, phantom::placement(k, 8));
+    recon::InitialSurfaceOptions interpolated;
+    interpolated.method = recon::default_fit_target;
+    const recon::InitialSurface initial = recon::initial_surface(placed.labels, {1}, "uterus", interpolated);
+    recon::FitOptions once;
+    once.min_native_dsc = 0;
+    const recon::FitResult first = recon::fit_template(initial.mesh, once, &initial.mask);
+    const recon::FitResult fit = recon::fit_template(initial.mesh, recon::FitOptions{}, &initial.mask);
+    Rng r1(1), r2(1);
+    const double d_first = geo::surface_distances(first.mesh, placed.truth[0], 20000, r1).mean_symmetric;
+    const double d_fit = geo::surface_distances(fit.mesh, placed.truth[0], 20000, r2).mean_symmetric;
+    MESSAGE("uterus p" << k << ": 1000 iterations " << d_first << " mm (native DSC " << first.final_terms.dsc << "), with the rerun "
+                       << d_fit << " mm (" << fit.final_terms.dsc << ", " << fit.iterations_run << " iterations)");
+    REQUIRE(first.final_terms.dsc < 0.98);  // so that the rule is exercised
+    CHECK(fit.retry.ran);
+    CHECK(fit.retry.kept);
+    CHECK(fit.retry.first_native_dsc == first.final_terms.dsc);
+    CHECK(fit.final_terms.dsc >= 0.98);
+    CHECK(d_fit < d_first);
+    CHECK(geo::check_mesh(fit.mesh).fe_ready());
+  }
 }
 
 TEST_CASE("fit: the fine level's learning rate decays to final_lr_factor x, so the last steps are that much shorter") {

@@ -186,12 +186,21 @@ TEST_CASE("reconstruct: a start far from the data gets the extended schedule, a 
   CHECK(d.hot_native_dsc == doctest::Approx(geo::dice_against_mask(n.fit.mesh, n.input.initial.mask)));
   CHECK(d.schedule == recon::RefineSchedule::extended);
   CHECK(d.extended_by == recon::ExtendedBy::native_dsc);
-  CHECK(d.fit.iterations == 30);
+  // The extended run is the cold fit, with its own retry below the same DSC (FitOptions::
+  // min_native_dsc): from the start again with twice its iterations, which this DSC asks for too.
+  CHECK(d.fit.retry.ran);
+  CHECK(d.fit.retry.iterations == 60);
+  CHECK(d.fit.iterations == (d.fit.retry.kept ? 60 : 30));
+  CHECK(d.fit.iterations_run == 90);
+  CHECK(d.fit.retry.first_native_dsc > 0);
+  CHECK(d.report.fe_ready());
   by_dsc.min_native_dsc = 0.9;
   const recon::OrganReconstruction k = recon::reconstruct(one_organ(false), {{"bladder", 1}}, model, by_dsc, "ellipsoid").organs[0];
   REQUIRE(k.hot_native_dsc > 0.9);
   CHECK(k.schedule == recon::RefineSchedule::hot);
   CHECK(k.fit.iterations == 10);
+  CHECK_FALSE(k.fit.retry.ran);  // the short run never retries by itself: the rule above decides
+  CHECK(k.fit.iterations_run == 10);
   // Neither start rule nor the DSC's, but the short refinement folds (crossing faces untangled at
   // its end; the untrained model's rectum in the pelvis does): done again with the extended schedule, unless
   // extend_folded is off. The hot run's folds are reported either way.
