@@ -34,6 +34,15 @@ if(PELVIMESH_NATIVE)
   # intrinsics with Eigen, and the 2-core machines gain little from it.
   add_compile_options(-march=native -mno-avx512f)
 endif()
+# g++ 12's basic-block (SLP) vectoriser miscompiles with -march=native on AVX-512 machines (tuned
+# for 256-bit vectors): a copy of a recon::FitOptions whose contents it knew got the Laplacian
+# and normal weights broadcast from the first (1, 1, 1, 1 for 1, 1, 0, 0; docs/fidelity.md,
+# tests/recon/test_fit.cpp). Loop vectorisation stays; Eigen and our SIMD code use intrinsics.
+set(PELVIMESH_SAFE_VECTORISE "")
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  set(PELVIMESH_SAFE_VECTORISE -fno-tree-slp-vectorize)
+  add_compile_options(${PELVIMESH_SAFE_VECTORISE})
+endif()
 if(PELVIMESH_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
@@ -95,6 +104,9 @@ pelvimesh_library(pelvimesh_common GLOBS common/*.cpp DEPENDS Eigen3::Eigen TBB:
 target_include_directories(pelvimesh_common SYSTEM PRIVATE ${Boost_INCLUDE_DIRS})
 if(PELVIMESH_NATIVE)  # the same instruction set in every program that includes our headers (Eigen's ABI)
   target_compile_options(pelvimesh_common PUBLIC -march=native -mno-avx512f)
+endif()
+if(PELVIMESH_SAFE_VECTORISE)  # and in every program that includes them (the copies are inline)
+  target_compile_options(pelvimesh_common PUBLIC ${PELVIMESH_SAFE_VECTORISE})
 endif()
 pelvimesh_library(pelvimesh_autodiff GLOBS autodiff/*.cpp DEPENDS pelvimesh_common)
 pelvimesh_library(pelvimesh_geometry GLOBS geometry/** DEPENDS pelvimesh_common nanoflann::nanoflann)

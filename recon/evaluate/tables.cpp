@@ -278,32 +278,12 @@ void fig6(std::ostringstream& out, const Aggregates& a) {
   }
 }
 
-}  // namespace
-
-double ConvergenceRatio::ratio() const {
-  if (cold_iteration < 0) return 0;  // the cold start never gets there
-  if (cold_iteration == 0) return hot_iteration == 0 ? 1 : std::numeric_limits<double>::infinity();
-  return static_cast<double>(hot_iteration) / cold_iteration;
+// The first iteration of a curve at or below `distance_mm` (-1: never).
+int first_within(const std::map<int, double>& curve, double distance_mm) {
+  for (const auto& [it, d] : curve)
+    if (d <= distance_mm) return it;
+  return -1;
 }
-
-ConvergenceRatio convergence_ratio(const std::map<int, double>& hot, const std::map<int, double>& cold) {
-  ConvergenceRatio r;
-  if (hot.empty() || cold.empty()) return r;
-  r.target_mm = 1.02 * hot.rbegin()->second;
-  for (const auto& [it, d] : hot)
-    if (d <= r.target_mm) {
-      r.hot_iteration = it;
-      break;
-    }
-  for (const auto& [it, d] : cold)
-    if (d <= r.target_mm) {
-      r.cold_iteration = it;
-      break;
-    }
-  return r;
-}
-
-namespace {
 
 void time_table(std::ostringstream& out, const Aggregates& a) {
   out << "## Time by method\n\n"
@@ -326,6 +306,21 @@ void time_table(std::ostringstream& out, const Aggregates& a) {
 }
 
 }  // namespace
+
+double ConvergenceRatio::ratio() const {
+  if (cold_iteration < 0) return 0;  // the cold start never gets there
+  if (cold_iteration == 0) return hot_iteration == 0 ? 1 : std::numeric_limits<double>::infinity();
+  return static_cast<double>(hot_iteration) / cold_iteration;
+}
+
+ConvergenceRatio convergence_ratio(const std::map<int, double>& hot, const std::map<int, double>& cold) {
+  ConvergenceRatio r;
+  if (hot.empty() || cold.empty()) return r;
+  r.target_mm = 1.02 * hot.rbegin()->second;
+  r.hot_iteration = first_within(hot, r.target_mm);
+  r.cold_iteration = first_within(cold, r.target_mm);
+  return r;
+}
 
 std::string format_value(double v) {
   if (!std::isfinite(v)) return kDash;

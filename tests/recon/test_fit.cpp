@@ -1,4 +1,5 @@
 #include <doctest/doctest.h>
+#include <utility>
 #include <vector>
 
 
@@ -177,10 +178,7 @@ TEST_CASE("fidelity (issue 18, looser than docs/fidelity.md): the default fit is
   CHECK(fit_sum < 0.85 * slicer_sum);
 }
 
-// The retry test's fits: small and short. Each FitOptions is made here rather than copied from
-// another in the test: with GCC 12.2 at -O2/-O3 (-march=native), `FitOptions b = a;` in that test
-// case gave b Laplacian and normal weights of 1 (correct at -O0 and with -fno-tree-slp-vectorize;
-// not reproduced outside that function; valgrind clean). Noted in docs/fidelity.md.
+// The retry test's fits: small and short.
 namespace {
 
 recon::FitOptions small_fit(int iterations, double min_native_dsc) {
@@ -194,6 +192,28 @@ recon::FitOptions small_fit(int iterations, double min_native_dsc) {
 }
 
 }  // namespace
+
+TEST_CASE("build: a FitOptions copied from one the compiler knows has its weights (g++ 12 miscompiled this)") {
+  // g++ 12.2 with -march=native on an AVX-512 machine (-mno-avx512f, tuned for 256-bit vectors)
+  // built `longer` below with Laplacian and normal weights of 1: the basic-block vectoriser
+  // broadcast the first weight over four (1, 1, 1, 1 for 1, 1, 0, 0). CMakeLists.txt turns that
+  // vectoriser off for g++ < 13; this is the program that showed it.
+  recon::FitOptions plain;
+  plain.iterations = 60;
+  recon::FitOptions longer = plain;
+  longer.iterations = 120;
+  const optim::ObjectiveWeights& a = plain.objective.weights;
+  const optim::ObjectiveWeights& b = longer.objective.weights;
+  const optim::ObjectiveWeights expected = recon::default_fit_objective().weights;
+  CHECK(a.laplacian == expected.laplacian);
+  CHECK(a.normal == expected.normal);
+  for (const auto& [x, y] : {std::pair{a.chamfer, b.chamfer}, {a.edge, b.edge}, {a.laplacian, b.laplacian}, {a.normal, b.normal},
+                             {a.normal_consistency, b.normal_consistency}, {a.edge_length, b.edge_length},
+                             {a.laplacian_norm, b.laplacian_norm}, {a.exclusion, b.exclusion}})
+    CHECK(x == y);
+  CHECK(longer.iterations == 120);
+  CHECK(longer.min_native_dsc == plain.min_native_dsc);
+}
 
 TEST_CASE("fit: a fit that ends below min_native_dsc runs again from its start with retry_factor x the iterations") {
   const geo::Mask mask = ellipsoid_mask();
@@ -246,8 +266,10 @@ TEST_CASE("fit: a fit that ends below min_native_dsc runs again from its start w
 
 TEST_CASE("fidelity: the real uterus where 1000 iterations end below native DSC 0.98 is fitted again and reaches it, closer to the truth" *
           pm::test::needs_shared_data() * pm::test::not_under_sanitizers()) {
-  // Placements 1 and 2 of bench_fidelity's 8 (docs/fidelity.md): the first run ends at 0.977 and 0.979.
+  // Placements 1 and 2 of bench_fidelity's 8 (docs/fidelity.md), where the first run ends at
+  // 0.977-0.980: a placement below 0.98 is rerun, one above it is not (the same bytes).
   const geo::Mesh mesh = geo::read_mesh(test::shared_data("real/meshes/hra_female_uterus.stl"));
+  int rerun = 0;
   for (int k : {1, 2}) {
     CAPTURE(k);
     const phantom::PlacedAnatomy placed = phantom::place({&mesh}, {1}, phantom::placement(k, 8));
@@ -261,16 +283,23 @@ TEST_CASE("fidelity: the real uterus where 1000 iterations end below native DSC 
     Rng r1(1), r2(1);
     const double d_first = geo::surface_distances(first.mesh, placed.truth[0], 20000, r1).mean_symmetric;
     const double d_fit = geo::surface_distances(fit.mesh, placed.truth[0], 20000, r2).mean_symmetric;
-    MESSAGE("uterus p" << k << ": 1000 iterations " << d_first << " mm (native DSC " << first.final_terms.dsc << "), with the rerun "
+    MESSAGE("uterus p" << k << ": 1000 iterations " << d_first << " mm (native DSC " << first.final_terms.dsc << "), default "
                        << d_fit << " mm (" << fit.final_terms.dsc << ", " << fit.iterations_run << " iterations)");
-    REQUIRE(first.final_terms.dsc < 0.98);  // so that the rule is exercised
+    CHECK(geo::check_mesh(fit.mesh).fe_ready());
+    if (first.final_terms.dsc >= 0.98) {
+      CHECK_FALSE(fit.retry.ran);
+      CHECK(fit.mesh.V == first.mesh.V);
+      continue;
+    }
+    ++rerun;
     CHECK(fit.retry.ran);
     CHECK(fit.retry.kept);
     CHECK(fit.retry.first_native_dsc == first.final_terms.dsc);
+    CHECK(fit.iterations_run == 3000);
     CHECK(fit.final_terms.dsc >= 0.98);
     CHECK(d_fit < d_first);
-    CHECK(geo::check_mesh(fit.mesh).fe_ready());
   }
+  CHECK(rerun >= 1);  // so that the rule is exercised
 }
 
 TEST_CASE("fit: the fine level's learning rate decays to final_lr_factor x, so the last steps are that much shorter") {
