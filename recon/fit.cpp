@@ -220,6 +220,10 @@ FitResult fit_once(const geo::Mesh& initial, const FitOptions& options, const ge
 
 }  // namespace
 
+int retry_iterations(const FitOptions& options) {
+  return static_cast<int>(std::lround(options.iterations * options.retry_factor));
+}
+
 FitResult fit_template(const geo::Mesh& initial, const FitOptions& options, const geo::Mask* mask,
                        const geo::MatX3d* start, const FitProgress& progress) {
   if (options.iterations < 0) throw InputError("fit: iterations must be >= 0");
@@ -230,7 +234,7 @@ FitResult fit_template(const geo::Mesh& initial, const FitOptions& options, cons
   if (!(options.retry_factor >= 1 && options.retry_factor <= 100))
     throw InputError("fit: the retry factor must be in [1, 100]");
   FitResult first = fit_once(initial, options, mask, start, progress);
-  const int longer = static_cast<int>(std::lround(options.iterations * options.retry_factor));
+  const int longer = retry_iterations(options);
   if (!mask || options.min_native_dsc <= 0 || longer <= options.iterations ||
       first.final_terms.dsc >= options.min_native_dsc)
     return first;

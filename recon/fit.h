@@ -168,6 +168,9 @@ struct FitTarget {
 };
 FitTarget make_fit_target(const geo::Mesh& initial, const geo::Mask* mask, const FitOptions& options, Rng& rng);
 
+// The iterations of the rerun below FitOptions::min_native_dsc: retry_factor x iterations.
+int retry_iterations(const FitOptions& options);
+
 // Progress callback: (iteration, total loss); called every iteration when set.
 using FitProgress = std::function<void(int, double)>;
 

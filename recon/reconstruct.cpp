@@ -218,7 +218,7 @@ Reconstruction reconstruct(const geo::LabelMap& labels, const std::vector<OrganR
     if (o.schedule == RefineSchedule::hot) o.hot_folded_pairs = o.fit.self_intersections_fitted;
     if (o.schedule == RefineSchedule::hot && o.can_extend) {
       if (options.min_native_dsc > 0) {
-        o.hot_native_dsc = geo::dice_against_mask(o.fit.mesh, o.input.initial.mask);
+        o.hot_native_dsc = o.fit.final_terms.dsc;  // fit_template measured it against this mask
         if (o.hot_native_dsc < options.min_native_dsc) o.extended_by = ExtendedBy::native_dsc;
       }
       if (o.extended_by == ExtendedBy::none && options.extend_folded && o.hot_folded_pairs > 0)

@@ -1,7 +1,6 @@
 // pelvimesh fit: cold-start reconstruction of one or more organs from a label map by deforming an
 // icosphere template (by default stretched along the organ's principal axes, coarse levels first)
 // with the shared objective (recon/fit.h, docs/fit.md).
-#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -78,7 +77,7 @@ int run_fit(int argc, char** argv) {
     args.option("iterations", 0, "N",
                 "optimisation steps (default " + std::to_string(options.iterations) + ", and a fit that ends below "
                 "--min-native-dsc runs again with " +
-                    std::to_string(static_cast<int>(options.iterations * options.retry_factor)) +
+                    std::to_string(recon::retry_iterations(options)) +
                     "); given, exactly N unless --min-native-dsc is given too",
                 &iterations, Range::at_least(0));
     args.option("min-native-dsc", 0, "D",
@@ -195,7 +194,7 @@ int run_fit(int argc, char** argv) {
         progress = [&, previous = -1, rerun = false](int it, double loss) mutable {
           rerun = rerun || it < previous;  // the retry below --min-native-dsc starts again at 0
           previous = it;
-          const int total = rerun ? static_cast<int>(std::lround(options.iterations * options.retry_factor)) : options.iterations;
+          const int total = rerun ? recon::retry_iterations(options) : options.iterations;
           if (it % 25 == 0)
             std::fprintf(stderr, "\rpelvimesh fit: %s %s%d/%d  loss %.5g   ", organ.name.c_str(), rerun ? "again " : "", it,
                          total, loss);
