@@ -25,17 +25,30 @@ enum class Optimizer { adam, sgd_momentum };
 //              covariance of the target points: exact for an ellipsoidal organ)
 enum class FitStart { sphere, ellipsoid };
 
-// The fit's objective (docs/fidelity.md): chamfer + 1.0 edge (eq. 4) + 0.1 unsquared uniform
-// Laplacian (PyTorch3D's) + 0.01 normal consistency between neighbouring faces. The paper's
-// normal term (alignment with the normal of the nearest target point) is off: on a staircase
-// target it copies the terraces' normals into the surface. The paper's objective stays
-// selectable (paper_objective(), `pelvimesh fit --objective paper`).
+// The fit's objective (docs/fidelity.md): chamfer + 0.1 edge (eq. 4: the spread of the edge
+// lengths) + 0.175 unsquared uniform Laplacian (PyTorch3D's) + 0.01 normal consistency between
+// neighbouring faces. The paper's normal term (alignment with the normal of the nearest target
+// point) is off: on a staircase target it copies the terraces' normals into the surface. The
+// edge term is a tenth of the paper's (session 13): at 1 it holds the vertices at even spacing
+// where the organ bends sharply; the Laplacian's weight rose from 0.1 to keep the bladders as
+// smooth. The paper's objective stays selectable (paper_objective(), `pelvimesh fit
+// --paper-objective`).
 inline optim::ObjectiveOptions default_fit_objective() {
   optim::ObjectiveOptions o;
+  o.weights.edge = 0.1;
   o.weights.laplacian = 0.0;
-  o.weights.laplacian_norm = 0.1;
+  o.weights.laplacian_norm = 0.175;
   o.weights.normal = 0.0;
   o.weights.normal_consistency = 0.01;
+  return o;
+}
+
+// The default fit's objective of sessions 7-12: edge 1 and unsquared Laplacian 0.1, kept for
+// comparisons (bench_fidelity's "fit session-7 weights").
+inline optim::ObjectiveOptions session7_fit_objective() {
+  optim::ObjectiveOptions o = default_fit_objective();
+  o.weights.edge = 1.0;
+  o.weights.laplacian_norm = 0.1;
   return o;
 }
 
