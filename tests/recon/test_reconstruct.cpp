@@ -155,7 +155,11 @@ TEST_CASE("reconstruct: a start far from the data gets the extended schedule, a 
   CHECK(n.schedule == recon::RefineSchedule::hot);
   CHECK(n.fit.iterations == 10);
   CHECK(f.schedule == recon::RefineSchedule::extended);
-  CHECK(f.fit.iterations == 30);
+  // The extended budget. The fit's own rerun below native DSC 0.98 (its test case is below) may
+  // follow with twice it: whether this small model's 30 iterations reach 0.98 depends on the
+  // build's rounding (they do in the release build, not under the sanitizers since session 13).
+  CHECK(f.fit.iterations == (f.fit.retry.ran && f.fit.retry.kept ? 60 : 30));
+  CHECK(f.fit.iterations_run == (f.fit.retry.ran ? 90 : 30));
   CHECK(std::string(recon::schedule_name(f.schedule)) == "extended");
   CHECK(n.extended_by == recon::ExtendedBy::none);
   CHECK(f.extended_by == recon::ExtendedBy::start_mean);  // the first rule that holds
