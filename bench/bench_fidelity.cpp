@@ -153,23 +153,30 @@ std::vector<Method> methods(int iterations) {
   m.push_back({"why: + SGD 2000", fitted([=](recon::FitOptions& o) { lapnorm(o); o.optimizer = recon::Optimizer::sgd_momentum; o.learning_rate = 1.0; o.iterations = 2000; }, Start::mc)});
 
   m.push_back({"fit default", fitted([](recon::FitOptions&) {})});
-  m.push_back({"fit default, interpolated data", fitted([](recon::FitOptions& o) { o.objective = recon::session7_fit_objective(); o.data = recon::FitData::initial_surface; })});
-  m.push_back({"fit lapnorm 0.2", fitted([](recon::FitOptions& o) { o.objective = recon::session7_fit_objective(); o.objective.weights.laplacian_norm = 0.2; })});
-  m.push_back({"fit lapnorm 0.3", fitted([](recon::FitOptions& o) { o.objective = recon::session7_fit_objective(); o.objective.weights.laplacian_norm = 0.3; })});
-  m.push_back({"fit 5000", fitted([](recon::FitOptions& o) { o.objective = recon::session7_fit_objective(); o.target_points = 5000; })});
-  m.push_back({"fit L5", fitted([](recon::FitOptions& o) { o.objective = recon::session7_fit_objective(); o.template_level = 5; o.coarse_levels = 3; })});
-  m.push_back({"fit L5 lapnorm 0.2", fitted([](recon::FitOptions& o) { o.objective = recon::session7_fit_objective(); o.template_level = 5; o.coarse_levels = 3; o.objective.weights.laplacian_norm = 0.2; })});
-  m.push_back({"fit L5 lapnorm 0.4", fitted([](recon::FitOptions& o) { o.objective = recon::session7_fit_objective(); o.template_level = 5; o.coarse_levels = 3; o.objective.weights.laplacian_norm = 0.4; })});
-  m.push_back({"fit L5 2000", fitted([](recon::FitOptions& o) { o.objective = recon::session7_fit_objective(); o.template_level = 5; o.coarse_levels = 3; o.iterations = 2000; })});
-  m.push_back({"fit 2000", fitted([](recon::FitOptions& o) { o.objective = recon::session7_fit_objective(); o.iterations = 2000; })});
-  m.push_back({"fit constant rate", fitted([](recon::FitOptions& o) { o.objective = recon::session7_fit_objective(); o.final_lr_factor = 1.0; })});
+  // The variants below were measured (docs/fidelity.md) against the default objective of sessions
+  // 7-12, so they start from its weights.
+  auto session7 = [](std::function<void(recon::FitOptions&)> change) {
+    return [=](recon::FitOptions& o) {
+      o.objective = recon::session7_fit_objective();
+      change(o);
+    };
+  };
+  m.push_back({"fit session-7 weights, interpolated data", fitted(session7([](recon::FitOptions& o) { o.data = recon::FitData::initial_surface; }))});
+  m.push_back({"fit lapnorm 0.2", fitted(session7([](recon::FitOptions& o) { o.objective.weights.laplacian_norm = 0.2; }))});
+  m.push_back({"fit lapnorm 0.3", fitted(session7([](recon::FitOptions& o) { o.objective.weights.laplacian_norm = 0.3; }))});
+  m.push_back({"fit 5000", fitted(session7([](recon::FitOptions& o) { o.target_points = 5000; }))});
+  m.push_back({"fit L5", fitted(session7([](recon::FitOptions& o) { o.template_level = 5; o.coarse_levels = 3; }))});
+  m.push_back({"fit L5 lapnorm 0.2", fitted(session7([](recon::FitOptions& o) { o.template_level = 5; o.coarse_levels = 3; o.objective.weights.laplacian_norm = 0.2; }))});
+  m.push_back({"fit L5 lapnorm 0.4", fitted(session7([](recon::FitOptions& o) { o.template_level = 5; o.coarse_levels = 3; o.objective.weights.laplacian_norm = 0.4; }))});
+  m.push_back({"fit L5 2000", fitted(session7([](recon::FitOptions& o) { o.template_level = 5; o.coarse_levels = 3; o.iterations = 2000; }))});
+  m.push_back({"fit 2000", fitted(session7([](recon::FitOptions& o) { o.iterations = 2000; }))});
+  m.push_back({"fit constant rate", fitted(session7([](recon::FitOptions& o) { o.final_lr_factor = 1.0; }))});
   // Session 13: the edge term's weight (eq. 4) and the unsquared Laplacian's, around the
-  // default's 0.1 and 0.175. The variants above were measured (docs/fidelity.md) against the
-  // default of sessions 7-12, so they start from its weights.
+  // default's 0.1 and 0.175.
   auto weights = [](double edge, double laplacian_norm) {
     return [=](recon::FitOptions& o) { o.objective.weights.edge = edge; o.objective.weights.laplacian_norm = laplacian_norm; };
   };
-  m.push_back({"fit session-7 weights", fitted([](recon::FitOptions& o) { o.objective = recon::session7_fit_objective(); })});
+  m.push_back({"fit session-7 weights", fitted(session7([](recon::FitOptions&) {}))});
   m.push_back({"fit edge 0.3", fitted(weights(0.3, 0.1))});
   m.push_back({"fit edge 0.1", fitted(weights(0.1, 0.1))});
   m.push_back({"fit edge 0.1 lapnorm 0.15", fitted(weights(0.1, 0.15))});
@@ -255,8 +262,8 @@ int main(int argc, char** argv) {
   std::string out_dir;
   std::vector<std::string> only, organs;
   std::vector<int> only_placements;
-  // Items separated by commas; a comma followed by a space belongs to the name ("fit default,
-  // interpolated data" is one method).
+  // Items separated by commas; a comma followed by a space belongs to the name ("fit session-7
+  // weights, interpolated data" is one method).
   auto list = [](const std::string& text) {
     std::vector<std::string> items;
     if (text.empty()) return items;
