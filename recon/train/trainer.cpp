@@ -55,8 +55,11 @@ std::string recipe_key(const TrainOptions& o, const nn::ModelConfig& config, con
   h.add(o.batch);
   for (double x : {o.lr_stage1, o.lr_stage2, o.lr_min_factor, o.clip_norm, o.unknown_organ_probability}) h.add(x);
   const optim::ObjectiveWeights& w = o.objective.weights;
-  for (double x : {w.chamfer, w.edge, w.laplacian, w.normal, w.normal_consistency}) h.add(x);
+  for (double x : {w.chamfer, w.edge, w.laplacian, w.normal, w.normal_consistency, w.edge_length, w.laplacian_norm,
+                   w.exclusion})
+    h.add(x);
   h.add(o.objective.mesh_samples);
+  h.add(o.objective.target_samples);
   h.add(static_cast<std::uint64_t>(o.seed));
   h.add(o.validate_every);
   h.add(o.val_distance_samples);

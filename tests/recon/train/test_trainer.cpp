@@ -85,6 +85,15 @@ TEST_CASE("training: the same model bytes with 1 and 2 threads; resumed runs end
   other.seed = 8;
   other.resume = (fs::path(s.dir) / "run.ckpt").string();
   CHECK_THROWS_WITH_AS(train::train(set, other), doctest::Contains("checkpoint of another recipe"), FileError);
+  // Every weight of stage 2's objective is part of the recipe (the unsquared Laplacian and the
+  // squared edge length were not before session 14).
+  for (double optim::ObjectiveWeights::*weight :
+       {&optim::ObjectiveWeights::laplacian_norm, &optim::ObjectiveWeights::edge_length, &optim::ObjectiveWeights::edge}) {
+    train::TrainOptions changed = o;
+    changed.objective.weights.*weight += 0.05;
+    changed.resume = other.resume;
+    CHECK_THROWS_WITH_AS(train::train(set, changed), doctest::Contains("checkpoint of another recipe"), FileError);
+  }
 }
 
 TEST_CASE("training: stage 1 learns (the validation distance falls), semi-amortised stage 2 alone runs") {
