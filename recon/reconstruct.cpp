@@ -109,7 +109,12 @@ FitOptions hot_start_refinement(int iterations) {
 }
 
 const char* schedule_name(RefineSchedule schedule) {
-  return schedule == RefineSchedule::extended ? "extended" : "hot";
+  switch (schedule) {
+    case RefineSchedule::hot: return "hot";
+    case RefineSchedule::extended: return "extended";
+    case RefineSchedule::cold: return "cold";
+  }
+  return "";
 }
 
 const char* extended_by_name(ExtendedBy reason) {
@@ -224,8 +229,31 @@ Reconstruction reconstruct(const geo::LabelMap& labels, const std::vector<OrganR
       if (o.extended_by == ExtendedBy::none && options.extend_folded && o.hot_folded_pairs > 0)
         o.extended_by = ExtendedBy::folded;
       if (o.extended_by != ExtendedBy::none) {
+        const int hot_iterations = o.fit.iterations_run;
         o.schedule = RefineSchedule::extended;
         refine();
+        o.fit.iterations_run += hot_iterations;
+      }
+    }
+    if (o.schedule == RefineSchedule::extended && options.cold_fallback && options.min_native_dsc > 0 &&
+        o.fit.final_terms.dsc < options.min_native_dsc) {
+      FitOptions cold;  // the cold fit: its own start and coarse levels, the same budget and retry
+      cold.iterations = options.extended_iterations;
+      cold.min_native_dsc = options.min_native_dsc;
+      cold.seed = options.seed;
+      cold.template_level = model.template_level;
+      cold.exclusion = exclusion[static_cast<std::size_t>(i)];
+      FitResult c = fit_template(o.input.initial.mesh, cold, &o.input.initial.mask);
+      o.cold_fallback.ran = true;
+      o.cold_fallback.extended_native_dsc = o.fit.final_terms.dsc;
+      o.cold_fallback.cold_native_dsc = c.final_terms.dsc;
+      o.cold_fallback.kept = c.final_terms.dsc > o.fit.final_terms.dsc && c.self_intersections <= o.fit.self_intersections;
+      if (o.cold_fallback.kept) {
+        c.iterations_run += o.fit.iterations_run;
+        o.fit = std::move(c);
+        o.schedule = RefineSchedule::cold;
+      } else {
+        o.fit.iterations_run += c.iterations_run;
       }
     }
     o.seconds_refine = seconds_since(t0);

@@ -23,6 +23,9 @@
 // (a part of the mask the initial surface, and so the network's input, lacks), or folds (face
 // pairs crossing at its end, untangled locally: extend_folded), is refined again with the
 // extended budget, through the coarse levels that keep the cold fit fold-free (docs/reconstruct.md).
+// An extended run that still ends below min_native_dsc is followed by the cold fit from its own
+// start, which replaces it when closer to the mask (cold_fallback): the network's start is then
+// dropped, and the organ costs what `pelvimesh fit` costs on top of the extended run.
 //
 // iterations = 0 returns the network's output as it is (no refinement, untangling or repair):
 // the "network alone" of the ablations; its checks are reported all the same. It is never
@@ -54,9 +57,11 @@ struct OrganRequest {
 FitOptions hot_start_refinement(int iterations = 100);
 
 // The refinement an organ got: `hot` the short one (refine.iterations), `extended` the cold fit's
-// budget because its start was far from the data.
-enum class RefineSchedule { hot, extended };
-const char* schedule_name(RefineSchedule schedule);  // "hot", "extended"
+// budget because its start was far from the data, `cold` the cold fit from its own start (the
+// network's start dropped) because the extended run still ended below min_native_dsc and the
+// cold fit ended closer to the mask (a higher native DSC: ReconstructOptions::cold_fallback).
+enum class RefineSchedule { hot, extended, cold };
+const char* schedule_name(RefineSchedule schedule);  // "hot", "extended", "cold"
 
 // Why an organ got the extended schedule (the first rule that held): its start's mean distance or
 // HD95 to the data, or its short refinement's native DSC or folds.
@@ -89,6 +94,11 @@ struct ReconstructOptions {
   // ... and, when > 0, through this many coarser template levels first, from the start's coarse
   // vertices (FitOptions::coarse_from_start), as the cold fit does from its ellipsoid.
   int extended_coarse_levels = FitOptions{}.coarse_levels;
+  // An extended run that still ends below min_native_dsc (the start led the fit into a minimum
+  // that misses part of the mask: the real uterus, docs/reconstruct.md) is followed by the cold
+  // fit from its own start with the same budget and retry; it replaces the extended run when its
+  // native DSC is higher and it leaves no more crossing face pairs. Off: the extended run stays.
+  bool cold_fallback = true;
   // Of each organ's slice interpolation (its initial surface and its neighbours' exclusion
   // field): LimitError beyond.
   double max_voxels = default_max_voxels;
@@ -108,8 +118,16 @@ struct OrganReconstruction {
   bool can_extend = false;       // an extended schedule was possible (thresholds, budgets)
   double hot_native_dsc = 0;     // the hot refinement's native DSC, when it was measured
   int hot_folded_pairs = 0;      // crossing face pairs the hot refinement ended with (untangled), when it ran
+  // The cold fallback, when it ran: the native DSC the extended run ended at, the cold fit's,
+  // and whether the cold fit was kept (schedule cold).
+  struct ColdFallback {
+    bool ran = false, kept = false;
+    double extended_native_dsc = 0, cold_native_dsc = 0;
+  } cold_fallback;
   ExtendedBy extended_by = ExtendedBy::none;
   RefineSchedule schedule = RefineSchedule::hot;  // fit.iterations: the iterations it ran
+  // fit.iterations_run counts every refinement iteration run for the organ (hot, extended, their
+  // reruns and the cold fallback).
   FitResult fit;           // fit.mesh: the result in world mm (outward); fit.canonical
   geo::MeshReport report;  // of fit.mesh, after any contact repair
   // start: the start's distance to the data (the schedule's choice); checks: the surface checks.

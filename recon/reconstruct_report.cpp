@@ -26,6 +26,15 @@ Json organ_json(const OrganReconstruction& o, const std::string& output) {
   j["hot_native_dsc"] = o.hot_native_dsc;  // 0: not measured (the start was far, or no extension possible)
   j["hot_folded_pairs"] = o.hot_folded_pairs;
   j["extended_by"] = extended_by_name(o.extended_by);
+  if (o.cold_fallback.ran) {
+    Json c = Json::object();
+    c["extended_native_dsc"] = o.cold_fallback.extended_native_dsc;
+    c["cold_native_dsc"] = o.cold_fallback.cold_native_dsc;
+    c["kept"] = o.cold_fallback.kept;
+    j["cold_fallback"] = c;
+  } else {
+    j["cold_fallback"] = Json();
+  }
   j["final_loss"] = o.fit.final_terms.total;
   j["final_chamfer"] = o.fit.final_terms.chamfer;
   j["self_intersections_fitted"] = o.fit.self_intersections_fitted;

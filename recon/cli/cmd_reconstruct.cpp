@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <string>
 
 #include "common/output_set.h"
 #include "common/parallel.h"
@@ -32,11 +33,20 @@ void print_reconstruction(const recon::Reconstruction& r, const recon::TrainedMo
   for (std::size_t k = 0; k < r.organs.size(); ++k) {
     const recon::OrganReconstruction& o = r.organs[k];
     const recon::SurfaceFacts f = recon::surface_facts(o.fit.mesh, o.input.initial.mask);
-    std::printf("%-10s %5d vertices  %8.2f mL (mask %.2f)  native DSC %.4f  start %.2f mm (HD95 %.2f)  %d iterations (%s%s%s%s)  %.2f s  %s%s\n",
+    const auto dsc_text = [](double dsc) {
+      char text[32];
+      std::snprintf(text, sizeof text, "%.4f", dsc);
+      return std::string(text);
+    };
+    std::string fallback;
+    if (o.cold_fallback.ran)
+      fallback = o.cold_fallback.kept ? "; the extended run ended at native DSC " + dsc_text(o.cold_fallback.extended_native_dsc) + ", the cold fit replaced it"
+                                      : "; the cold fit ended at native DSC " + dsc_text(o.cold_fallback.cold_native_dsc) + ", not kept";
+    std::printf("%-10s %5d vertices  %8.2f mL (mask %.2f)  native DSC %.4f  start %.2f mm (HD95 %.2f)  %d iterations (%s%s%s%s%s)  %.2f s  %s%s\n",
                 o.name.c_str(), f.vertices, f.volume_ml, f.mask_volume_ml, f.native_dsc, o.start_distance_mm, o.start_hd95_mm,
                 o.fit.iterations_run, recon::schedule_name(o.schedule), o.extended_by == recon::ExtendedBy::none ? "" : ": ",
                 recon::extended_by_name(o.extended_by), o.fit.retry.ran ? "; run again below the native DSC" : "",
-                o.seconds(), outputs[k].c_str(),
+                fallback.c_str(), o.seconds(), outputs[k].c_str(),
                 o.report.fe_ready() ? "" : "  NOT FE-ready");
   }
 }
@@ -50,7 +60,7 @@ int run_reconstruct(int argc, char** argv) {
     recon::ReconstructOptions options;
     Limits limits;
     int threads = 0, log_every = 10, iterations = -1;
-    bool force = false, no_separate = false, no_extend_folded = false;
+    bool force = false, no_separate = false, no_extend_folded = false, no_cold_fallback = false;
     ArgParser args("reconstruct",
                    "The main job (the paper's hybrid inference): for each organ of a label map, the trained network\n"
                    "predicts the sphere template's deformation from the organ's initial surface (hot start), then the\n"
@@ -77,7 +87,8 @@ int run_reconstruct(int argc, char** argv) {
                 &options.far_start_hd95_voxels, Range::at_least(0));
     args.option("min-native-dsc", 0, "D",
                 "without --iterations: an organ whose short refinement ends below native DSC D against its mask "
-                "is refined again with the cold fit's iterations (0: never)",
+                "is refined again with the cold fit's iterations; one whose extended run still ends below D is "
+                "fitted cold from the fit's own start, kept if its native DSC is higher (0: never)",
                 &options.min_native_dsc, Range::at_least(0));
     args.option("format", 0, "EXT", "surface format: stl, obj, ply or vtk", &format);
     args.option("tetra", 0, "MODEL", "also one tetrahedral model, one named volume per organ (.msh, .vtk, .inp)", &tetra_path);
@@ -91,6 +102,9 @@ int run_reconstruct(int argc, char** argv) {
               "without --iterations: do not refine again with the cold fit's iterations an organ whose short "
               "refinement folded (crossing faces untangled at its end)",
               &no_extend_folded);
+    args.flag("no-cold-fallback",
+              "keep the extended run of an organ even when it ends below --min-native-dsc (no cold fit after it)",
+              &no_cold_fallback);
     args.flag("no-separate", "do not keep the organs apart (no exclusion term, no contact repair)", &no_separate);
     args.flag("force", "replace existing output files", &force);
     if (!args.parse(argc, argv, 2)) return 0;
@@ -111,6 +125,7 @@ int run_reconstruct(int argc, char** argv) {
       options.extend_folded = false;
     }
     if (no_extend_folded) options.extend_folded = false;
+    if (no_cold_fallback) options.cold_fallback = false;
     options.separate_organs = !no_separate;
     options.max_voxels = limits.voxels;
     options.refine.log_every = log_path.empty() ? 0 : log_every;

@@ -111,7 +111,7 @@ TEST_CASE("reconstruct: a start far from the data gets the cold fit's iterations
   CHECK((hot_dsc > 0) == !far);
   const bool extended = far || hot_dsc < 0.98 || hot_folds > 0;
   CHECK(d.at("schedule").as_string() == (extended ? "extended" : "hot"));
-  CHECK(d.at("iterations").as_int() == (extended ? 1000 : 100));
+  CHECK(d.at("iterations").as_int() == (!extended ? 100 : far ? 1000 : 1100));  // the hot run's 100 counted too
   const std::string by = d.at("extended_by").as_string();
   CHECK(by == (start > voxel ? "start_mean" : start_hd95 > 3 * voxel ? "start_hd95" : hot_dsc < 0.98 ? "native_dsc"
                : hot_folds > 0 ? "folded" : ""));
@@ -137,6 +137,8 @@ TEST_CASE("reconstruct: a start far from the data gets the cold fit's iterations
   CHECK(o.at("iterations").as_int() == 100);
   CHECK(o.at("extended_by").as_string().empty());
   CHECK(o_out.find("100 iterations (hot)") != std::string::npos);
+  CHECK(o.at("cold_fallback").is_null());  // only after an extended run below --min-native-dsc
+  CHECK(t.at("cold_fallback").is_null());  // that one reached 0.98 (1000 iterations, no rerun)
   // --iterations is exact, whatever --far-start says.
   const auto [e, e_out] = organ(" --far-start 0.1 --iterations 20", "exact");
   CHECK(e.at("iterations").as_int() == 20);
@@ -148,6 +150,7 @@ TEST_CASE("reconstruct: a start far from the data gets the cold fit's iterations
   CHECK(help.out.find("--far-start") != std::string::npos);
   CHECK(help.out.find("--far-start-hd95") != std::string::npos);
   CHECK(help.out.find("--no-extend-folded") != std::string::npos);
+  CHECK(help.out.find("--no-cold-fallback") != std::string::npos);
   CHECK(help.out.find("default: -1") == std::string::npos);
   const auto bad = run_cli("reconstruct " + common + " --far-start -1 --out-dir " + (f / "bad"));
   CHECK(bad.exit_code == 2);

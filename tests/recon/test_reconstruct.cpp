@@ -45,11 +45,14 @@ geo::LabelMap one_organ(bool lobed) {
   return labels;
 }
 
-// Short schedules, so that the test shows the choice and not the optimisation.
+// Short schedules, so that the test shows the choice and not the optimisation. Without the cold
+// fallback, which 30 extended iterations of an untrained model below native DSC 0.98 would
+// trip; it has its own checks.
 recon::ReconstructOptions short_schedules() {
   recon::ReconstructOptions o;
   o.refine = recon::hot_start_refinement(10);
   o.extended_iterations = 30;
+  o.cold_fallback = false;
   return o;
 }
 
@@ -195,9 +198,45 @@ TEST_CASE("reconstruct: a start far from the data gets the extended schedule, a 
   CHECK(d.fit.retry.ran);
   CHECK(d.fit.retry.iterations == 60);
   CHECK(d.fit.iterations == (d.fit.retry.kept ? 60 : 30));
-  CHECK(d.fit.iterations_run == 90);
+  CHECK(d.fit.iterations_run == 100);  // the hot run's 10 too
   CHECK(d.fit.retry.first_native_dsc > 0);
   CHECK(d.report.fe_ready());
+  CHECK_FALSE(d.cold_fallback.ran);
+  // The cold fallback: the extended run ended below the DSC asked for, so the cold fit runs from
+  // its own start with the same budget and retry, and replaces it when its DSC is higher (whether
+  // it is depends on the build's rounding for these short runs: both outcomes are checked).
+  for (const bool lobed : {false, true}) {
+    INFO((lobed ? "lobed" : "ellipsoid"));
+    recon::ReconstructOptions with = by_dsc, without = by_dsc;
+    with.cold_fallback = true;
+    without.cold_fallback = false;
+    const recon::OrganReconstruction x = recon::reconstruct(one_organ(lobed), {{"bladder", 1}}, model, without, "o").organs[0];
+    const recon::OrganReconstruction c = recon::reconstruct(one_organ(lobed), {{"bladder", 1}}, model, with, "o").organs[0];
+    REQUIRE(x.schedule == recon::RefineSchedule::extended);
+    REQUIRE(c.cold_fallback.ran);
+    CHECK(c.cold_fallback.extended_native_dsc == x.fit.final_terms.dsc);  // the same extended run
+    recon::FitOptions cold;
+    cold.iterations = by_dsc.extended_iterations;
+    cold.min_native_dsc = by_dsc.min_native_dsc;
+    cold.seed = by_dsc.seed;
+    cold.template_level = model.template_level;
+    const recon::FitResult direct = recon::fit_template(c.input.initial.mesh, cold, &c.input.initial.mask);
+    CHECK(c.cold_fallback.cold_native_dsc == direct.final_terms.dsc);
+    CHECK(c.cold_fallback.kept == (direct.final_terms.dsc > x.fit.final_terms.dsc &&
+                                    direct.self_intersections <= x.fit.self_intersections));
+    INFO("extended " << x.fit.final_terms.dsc << ", cold " << direct.final_terms.dsc);
+    if (c.cold_fallback.kept) {
+      CHECK(c.schedule == recon::RefineSchedule::cold);
+      CHECK(std::string(recon::schedule_name(c.schedule)) == "cold");
+      CHECK(c.fit.mesh.V == direct.mesh.V);
+    } else {
+      CHECK(c.schedule == recon::RefineSchedule::extended);
+      CHECK(c.fit.mesh.V == x.fit.mesh.V);
+    }
+    CHECK(c.fit.final_terms.dsc >= x.fit.final_terms.dsc);
+    CHECK(c.fit.iterations_run == x.fit.iterations_run + direct.iterations_run);
+    CHECK(c.report.fe_ready());
+  }
   by_dsc.min_native_dsc = 0.9;
   const recon::OrganReconstruction k = recon::reconstruct(one_organ(false), {{"bladder", 1}}, model, by_dsc, "ellipsoid").organs[0];
   REQUIRE(k.hot_native_dsc > 0.9);
@@ -205,6 +244,8 @@ TEST_CASE("reconstruct: a start far from the data gets the extended schedule, a 
   CHECK(k.fit.iterations == 10);
   CHECK_FALSE(k.fit.retry.ran);  // the short run never retries by itself: the rule above decides
   CHECK(k.fit.iterations_run == 10);
+  by_dsc.cold_fallback = true;  // a hot run is never followed by the cold fallback
+  CHECK_FALSE(recon::reconstruct(one_organ(false), {{"bladder", 1}}, model, by_dsc, "ellipsoid").organs[0].cold_fallback.ran);
   // Neither start rule nor the DSC's, but the short refinement folds (crossing faces untangled at
   // its end; the untrained model's rectum in the pelvis does): done again with the extended schedule, unless
   // extend_folded is off. The hot run's folds are reported either way.
