@@ -211,7 +211,8 @@ Reconstruction reconstruct(const geo::LabelMap& labels, const std::vector<OrganR
         fit.iterations = options.extended_iterations;
         fit.coarse_from_start = options.extended_coarse_levels > 0;
         fit.coarse_levels = options.extended_coarse_levels;
-        fit.min_native_dsc = options.min_native_dsc;  // the cold fit's retry, as `fit` has it
+        // The cold fit's retry, as `fit` has it; with the cold fallback, the fallback is the retry.
+        fit.min_native_dsc = options.cold_fallback ? 0.0 : options.min_native_dsc;
       }
       fit.seed = options.seed;
       fit.template_level = model.template_level;

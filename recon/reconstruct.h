@@ -96,8 +96,10 @@ struct ReconstructOptions {
   int extended_coarse_levels = FitOptions{}.coarse_levels;
   // An extended run that still ends below min_native_dsc (the start led the fit into a minimum
   // that misses part of the mask: the real uterus, docs/reconstruct.md) is followed by the cold
-  // fit from its own start with the same budget and retry; it replaces the extended run when its
-  // native DSC is higher and it leaves no more crossing face pairs. Off: the extended run stays.
+  // fit from its own start with the same budget and the cold fit's rerun below min_native_dsc
+  // (FitOptions::min_native_dsc; the extended run is then not rerun itself); it replaces the
+  // extended run when its native DSC is higher and it leaves no more crossing face pairs. Off:
+  // the extended run stays, with its own rerun.
   bool cold_fallback = true;
   // Of each organ's slice interpolation (its initial surface and its neighbours' exclusion
   // field): LimitError beyond.

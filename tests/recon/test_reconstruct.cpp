@@ -203,38 +203,45 @@ TEST_CASE("reconstruct: a start far from the data gets the extended schedule, a 
   CHECK(d.report.fe_ready());
   CHECK_FALSE(d.cold_fallback.ran);
   // The cold fallback: the extended run ended below the DSC asked for, so the cold fit runs from
-  // its own start with the same budget and retry, and replaces it when its DSC is higher (whether
-  // it is depends on the build's rounding for these short runs: both outcomes are checked).
+  // its own start with the same budget and its retry (the extended run has none then), and
+  // replaces it when its DSC is higher (whether it is depends on the build's rounding for these
+  // short runs: both outcomes are checked, on two shapes).
   for (const bool lobed : {false, true}) {
     INFO((lobed ? "lobed" : "ellipsoid"));
-    recon::ReconstructOptions with = by_dsc, without = by_dsc;
+    recon::ReconstructOptions with = by_dsc;
     with.cold_fallback = true;
-    without.cold_fallback = false;
-    const recon::OrganReconstruction x = recon::reconstruct(one_organ(lobed), {{"bladder", 1}}, model, without, "o").organs[0];
     const recon::OrganReconstruction c = recon::reconstruct(one_organ(lobed), {{"bladder", 1}}, model, with, "o").organs[0];
-    REQUIRE(x.schedule == recon::RefineSchedule::extended);
     REQUIRE(c.cold_fallback.ran);
-    CHECK(c.cold_fallback.extended_native_dsc == x.fit.final_terms.dsc);  // the same extended run
+    recon::FitOptions extended = with.refine;  // the extended run, as reconstruct makes it
+    extended.iterations = with.extended_iterations;
+    extended.coarse_from_start = true;
+    extended.coarse_levels = with.extended_coarse_levels;
+    extended.min_native_dsc = 0;
+    extended.seed = with.seed;
+    extended.template_level = model.template_level;
+    const recon::FitResult x = recon::fit_template(c.input.initial.mesh, extended, &c.input.initial.mask, &c.start);
+    CHECK(c.cold_fallback.extended_native_dsc == x.final_terms.dsc);
     recon::FitOptions cold;
-    cold.iterations = by_dsc.extended_iterations;
-    cold.min_native_dsc = by_dsc.min_native_dsc;
-    cold.seed = by_dsc.seed;
+    cold.iterations = with.extended_iterations;
+    cold.min_native_dsc = with.min_native_dsc;
+    cold.seed = with.seed;
     cold.template_level = model.template_level;
     const recon::FitResult direct = recon::fit_template(c.input.initial.mesh, cold, &c.input.initial.mask);
+    CHECK(direct.retry.ran);  // DSC 1.5 asks for it
     CHECK(c.cold_fallback.cold_native_dsc == direct.final_terms.dsc);
-    CHECK(c.cold_fallback.kept == (direct.final_terms.dsc > x.fit.final_terms.dsc &&
-                                    direct.self_intersections <= x.fit.self_intersections));
-    INFO("extended " << x.fit.final_terms.dsc << ", cold " << direct.final_terms.dsc);
+    CHECK(c.cold_fallback.kept == (direct.final_terms.dsc > x.final_terms.dsc &&
+                                    direct.self_intersections <= x.self_intersections));
+    INFO("extended " << x.final_terms.dsc << ", cold " << direct.final_terms.dsc);
     if (c.cold_fallback.kept) {
       CHECK(c.schedule == recon::RefineSchedule::cold);
       CHECK(std::string(recon::schedule_name(c.schedule)) == "cold");
       CHECK(c.fit.mesh.V == direct.mesh.V);
     } else {
       CHECK(c.schedule == recon::RefineSchedule::extended);
-      CHECK(c.fit.mesh.V == x.fit.mesh.V);
+      CHECK(c.fit.mesh.V == x.mesh.V);
     }
-    CHECK(c.fit.final_terms.dsc >= x.fit.final_terms.dsc);
-    CHECK(c.fit.iterations_run == x.fit.iterations_run + direct.iterations_run);
+    CHECK(c.fit.final_terms.dsc >= x.final_terms.dsc);
+    CHECK(c.fit.iterations_run == 10 + 30 + direct.iterations_run);  // hot, extended, cold with its retry
     CHECK(c.report.fe_ready());
   }
   by_dsc.min_native_dsc = 0.9;
