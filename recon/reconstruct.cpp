@@ -238,8 +238,12 @@ Reconstruction reconstruct(const geo::LabelMap& labels, const std::vector<OrganR
     }
     if (o.schedule == RefineSchedule::extended && options.cold_fallback && options.min_native_dsc > 0 &&
         o.fit.final_terms.dsc < options.min_native_dsc) {
-      FitOptions cold;  // the cold fit: its own start and coarse levels, the same budget and retry
+      // The cold fit: the refinement's objective, data and log, but its own start and coarse
+      // levels, the extended budget and the retry below min_native_dsc.
+      FitOptions cold = options.refine;
       cold.iterations = options.extended_iterations;
+      cold.coarse_from_start = false;
+      cold.coarse_levels = options.extended_coarse_levels;
       cold.min_native_dsc = options.min_native_dsc;
       cold.seed = options.seed;
       cold.template_level = model.template_level;
