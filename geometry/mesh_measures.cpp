@@ -72,9 +72,15 @@ double total_area(const Mesh& mesh) {
 
 double signed_volume(const Mesh& mesh) {
   check_faces(mesh, "signed_volume");
+  // The tetrahedra reach to the bounding box's centre instead of the origin: the same sum for a
+  // closed mesh, without the cancellation that products of coordinates far from the origin have
+  // (a 3 mm sphere 1e7 mm away came out at -7.6e5 mm^3).
+  Eigen::Vector3d o = Eigen::Vector3d::Zero();
+  if (mesh.V.rows() > 0) o = 0.5 * (mesh.V.colwise().minCoeff() + mesh.V.colwise().maxCoeff()).transpose();
   double six_volume = 0.0;
   for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
-    six_volume += corner(mesh, f, 0).dot(corner(mesh, f, 1).cross(corner(mesh, f, 2)));
+    const Eigen::Vector3d a = corner(mesh, f, 0) - o, b = corner(mesh, f, 1) - o, c = corner(mesh, f, 2) - o;
+    six_volume += a.dot(b.cross(c));
   }
   return six_volume / 6.0;
 }

@@ -24,7 +24,8 @@ MatX3d vertex_normals(const Mesh& mesh);
 
 double total_area(const Mesh& mesh);
 
-// Signed enclosed volume by the divergence theorem, sum over faces of a . (b x c) / 6. Positive
+// Signed enclosed volume by the divergence theorem, sum over faces of a . (b x c) / 6 with the
+// corners taken from the bounding box's centre (translation-invariant for a closed mesh). Positive
 // for a closed mesh with outward (CCW from outside) faces; meaningless for an open mesh.
 double signed_volume(const Mesh& mesh);
 

@@ -58,6 +58,13 @@ TEST_CASE("mesh_measures: volume is translation invariant for a closed mesh") {
   m.V.rowwise() += Eigen::RowVector3d(10.0, -3.0, 7.0);
   CHECK(signed_volume(m) == doctest::Approx(v0).epsilon(1e-10));
   CHECK((surface_centroid(m) - Eigen::Vector3d(10.0, -3.0, 7.0)).norm() < 1e-12);
+  // Far from the origin too: a 3 mm sphere 1e7 mm away (the sum about the origin cancelled to
+  // -7.6e5 mm^3 there).
+  Mesh small = icosphere(3);
+  small.V *= 3.0;
+  const double v_small = signed_volume(small);
+  small.V.array() += 1e7;
+  CHECK(signed_volume(small) == doctest::Approx(v_small).epsilon(1e-6));
 }
 
 TEST_CASE("mesh_measures: edge lengths of a unit cube") {
