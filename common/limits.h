@@ -16,6 +16,11 @@
 //                    reference grid for rasterize, 512 x 512 x 300, needs the limit raised).
 //   max_elements     tetrahedra estimated from volume / size^3 before Gmsh, and triangles of a
 //                    remeshed surface estimated from area / length^2: 10^7.
+//
+// Not raised by an option: coordinates in mm lie within +-max_coordinate_mm (1 km), for the
+// surfaces a command reads (geo::check_coordinates_mm) and for the corners of a label map's grid
+// (the NIfTI reader). Beyond, it is not an organ in mm, work sized by it would not end, and the
+// 32-bit floats of STL and of NIfTI's sform keep less than 0.06 mm of it.
 #pragma once
 
 #include <cstdint>
@@ -26,6 +31,7 @@ namespace pm {
 inline constexpr std::uint64_t default_max_image_bytes = std::uint64_t{1} << 30;
 inline constexpr double default_max_voxels = 2e7;
 inline constexpr double default_max_elements = 1e7;
+inline constexpr double max_coordinate_mm = 1e6;
 
 // The names LimitError::limit() reports.
 inline constexpr const char* limit_image_mb = "max-image-mb";

@@ -185,6 +185,17 @@ Parsed parse(const Loader& load, const std::string& path, const NiftiReadOptions
   const double det = A.topLeftCorner<3, 3>().determinant();
   if (!A.allFinite() || !(std::abs(det) > 1e-12))
     throw FileError(path, "singular or non-finite voxel-to-world affine");
+  // Its grid in mm, as a body is (common/limits.h): the corner farthest from the origin.
+  double farthest = 0.0;
+  for (int corner = 0; corner < 8; ++corner) {
+    Eigen::Vector4d ijk(0, 0, 0, 1);
+    for (int d = 0; d < 3; ++d)
+      if (corner & (1 << d)) ijk(d) = static_cast<double>(info.dim[static_cast<std::size_t>(d)] - 1);
+    farthest = std::max(farthest, (A * ijk).head<3>().cwiseAbs().maxCoeff());
+  }
+  if (!(farthest <= max_coordinate_mm))
+    throw FileError(path, "the voxel-to-world affine puts the grid's corners up to " + number(farthest) +
+                              " mm from the origin, beyond the +-" + number(max_coordinate_mm) + " mm of a body in mm");
   info.orientation = orientation_code(A);
   if (header_only) return p;
 

@@ -10,8 +10,9 @@
 //     qform_code > 0, else diag(pixdim[1..3]) (non-positive pixdims read as 1).
 //   Every problem with a file throws pm::FileError(path, one-line problem): not NIfTI, .hdr/.img
 //   pairs (unsupported), bad or 4-D dims, 2^31 voxels or more, unsupported datatype, vox_offset
-//   past the end, data shorter than the header promises, corrupt gzip, singular affine, and (for
-//   label maps) non-integral or out-of-int32 values.
+//   past the end, data shorter than the header promises, corrupt gzip, singular affine, a grid
+//   whose corners lie beyond +-max_coordinate_mm (1 km, common/limits.h), and (for label maps)
+//   non-integral or out-of-int32 values.
 //   Bounded memory: the header is read first (at most 540 bytes, inflated when gzipped), and a
 //   header that declares more than options.max_bytes (vox_offset + voxels x bytes per voxel,
 //   default 1 GiB: common/limits.h) throws LimitError before anything else is read or allocated.

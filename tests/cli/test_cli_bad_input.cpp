@@ -80,7 +80,7 @@ void make_inputs(const Workdir& w) {
   LabelMap thin = organs;  // 0.01 x 0.01 x 50 mm voxels: ~5000 interpolated slices per gap
   thin.voxel_to_world.diagonal() << 0.01, 0.01, 50.0, 1.0;
   write_label_map(w / "thin.nii.gz", thin);
-  LabelMap huge = organs;  // a sform scaled by 1e38
+  LabelMap huge = organs;  // a sform scaled by 1e38: a grid far beyond a body in mm
   huge.voxel_to_world.diagonal() << 1e38, 1e38, 1e38, 1.0;
   write_label_map(w / "huge_sform.nii.gz", huge);
   pm::write_file_atomic(w / "declared.nii", nifti_header({1024, 1024, 1024}, 4, 64));  // 2 GiB declared
@@ -132,7 +132,7 @@ const Case cases[] = {
     {"surface mask.nii.gz --label 1 --interpolate --factor -1 -o out.stl", 2, "--factor: must be >= 0"},
     {"surface thin.nii.gz --label 1 --interpolate -o out.stl", 1, "raise it with --max-voxels"},
     {"surface mask.nii.gz --label 1 --interpolate --factor 100000 -o out.stl", 1, "raise it with --max-voxels"},
-    {"surface huge_sform.nii.gz --label 1 -o out.stl", 1, "out.stl: coordinate"},
+    {"surface huge_sform.nii.gz --label 1 -o out.stl", 1, "huge_sform.nii.gz: the voxel-to-world affine puts the grid's corners up to 3.9e+39 mm"},
     {"surface mask.nii.gz --label 1 -o out.nii.gz", 2, "-o: out.nii.gz: expected a .stl"},
     {"surface mask.nii.gz --label 1 -o out.stl --json out.txt", 2, "--json: out.txt: expected a .json"},
     {"surface declared.nii --label 1 -o out.stl", 1, "declared.nii: the header declares 2048 MiB"},

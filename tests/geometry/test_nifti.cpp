@@ -232,6 +232,14 @@ TEST_CASE("nifti: bad files throw FileError naming the file") {
   check_throws_naming(variant("short.nii", [](RawImage& im) { im.data.resize(23); }), "data too short");
   check_throws_naming(variant("short16.nii", [](RawImage& im) { im.datatype = 4; }), "data too short");
   check_throws_naming(variant("singular.nii", [](RawImage& im) { im.sform_code = 1; }), "singular");
+  // A grid beyond a body in mm: shifted 2 km by the sform, or 1 km voxels (the last corner at 3 km).
+  auto shifted = [](double x) {
+    return [x](RawImage& im) { im.sform_code = 1, im.srow = {1, 0, 0, x, 0, 1, 0, 0, 0, 0, 1, 0}; };
+  };
+  check_throws_naming(variant("far.nii", shifted(-2e6)), "grid's corners up to 2e+06 mm from the origin");
+  check_throws_naming(variant("wide.nii", [](RawImage& im) { im.pixdim = {1, 1, 1, 1e6, 1, 1, 1, 1}; }),
+                      "up to 3e+06 mm");
+  CHECK(read_label_map(variant("near.nii", shifted(-9e5))).data.size() == 24);
   check_throws_naming(variant("big_label.nii", [](RawImage& im) {
     im.datatype = 768;
     std::vector<std::uint32_t> v(24, 1);
