@@ -11,6 +11,8 @@
 #include <limits>
 
 #include "common/error.h"
+#include "geometry/mesh_checks.h"
+#include "geometry/self_intersection.h"
 
 namespace pm::geo {
 
@@ -63,7 +65,10 @@ void check_coordinates_mm(const Mesh& mesh, const std::string& path, double max_
 void write_mesh(const std::string& path, const Mesh& mesh, const MeshWriteOptions& options) {
   const Format format = format_of(path);
   io_detail::check_write_mesh(mesh, path);
-  if (format == Format::stl) io_detail::check_fits_float(mesh, path);
+  if (format == Format::stl) {
+    io_detail::check_fits_float(mesh, path);
+    io_detail::check_survives_float(mesh, path);
+  }
   Bytes bytes;
   switch (format) {
     case Format::stl: bytes = write_stl(mesh, options.encoding); break;
@@ -172,6 +177,26 @@ void check_fits_float(const Mesh& mesh, const std::string& what) {
     std::snprintf(text, sizeof text, ": coordinate %.3g does not fit the 32-bit floats of STL", largest);
     throw InputError(what + text);
   }
+}
+
+void check_survives_float(const Mesh& mesh, const std::string& what) {
+  Mesh rounded = mesh;
+  rounded.V = mesh.V.cast<float>().cast<double>();
+  const double relative_area = MeshCheckOptions{}.degenerate_relative_area;
+  // The rounded mesh first: when it has neither problem (always, near the origin), the mesh
+  // itself need not be searched.
+  const std::size_t degenerate = degenerate_faces(rounded, relative_area).size();
+  const std::size_t crossing = self_intersections(rounded).size();
+  if (degenerate == 0 && crossing == 0) return;
+  const std::size_t degenerate_before = degenerate_faces(mesh, relative_area).size();
+  const std::size_t crossing_before = self_intersections(mesh).size();
+  if (degenerate <= degenerate_before && crossing <= crossing_before) return;
+  char text[256];
+  std::snprintf(text, sizeof text,
+                ": rounded to the 32-bit floats of STL (coordinates up to %.3g mm) the surface would have %zu degenerate "
+                "faces and %zu crossing face pairs, against %zu and %zu; write .obj, .ply or .vtk",
+                mesh.V.cwiseAbs().maxCoeff(), degenerate, crossing, degenerate_before, crossing_before);
+  throw InputError(what + text);
 }
 
 void append_text(Bytes& out, std::string_view text) { out.insert(out.end(), text.begin(), text.end()); }

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "common/file_io.h"
+#include "common/limits.h"
 #include "geometry/mesh.h"
 
 namespace pm::geo {
@@ -36,9 +37,13 @@ struct MeshWriteOptions {
 
 Mesh read_mesh(const std::string& path);
 
-// Throws FileError(path, ...) when a coordinate lies beyond +-max_abs_mm (default 1e6 mm, 1 km):
-// not an organ surface in mm, and work sized by it (grids, Gmsh) would not end.
-void check_coordinates_mm(const Mesh& mesh, const std::string& path, double max_abs_mm = 1e6);
+// Throws FileError(path, ...) when a coordinate lies beyond +-max_abs_mm (default
+// max_coordinate_mm, 1 km): not an organ surface in mm, and work sized by it (grids, Gmsh) would
+// not end.
+void check_coordinates_mm(const Mesh& mesh, const std::string& path, double max_abs_mm = max_coordinate_mm);
+// STL stores 32-bit floats: write_mesh refuses (InputError naming the path) a mesh that rounding
+// to them would leave with more degenerate faces or crossing face pairs than it has, so that what
+// a command checked is what the file holds. The other formats store the doubles exactly.
 void write_mesh(const std::string& path, const Mesh& mesh, const MeshWriteOptions& options = {});
 
 // Per-format codecs over bytes already in memory; `path` only names the file in errors.
@@ -109,6 +114,9 @@ void check_read_mesh(const Mesh& mesh, const std::string& path);
 void check_write_mesh(const Mesh& mesh, const std::string& what);
 // Throws InputError("<what>: ...") when a coordinate does not fit a float (STL's storage).
 void check_fits_float(const Mesh& mesh, const std::string& what);
+// Throws InputError("<what>: ...") when the mesh rounded to floats has more degenerate faces
+// (mesh_checks.h's rule) or crossing face pairs (self_intersection.h) than the mesh itself.
+void check_survives_float(const Mesh& mesh, const std::string& what);
 
 // Appends printf-formatted text to a byte buffer.
 void append_text(Bytes& out, std::string_view text);

@@ -13,7 +13,10 @@
 #include "common/error.h"
 #include "common/file_io.h"
 #include "common/rng.h"
+#include "geometry/icosphere.h"
 #include "geometry/io/mesh_io.h"
+#include "geometry/mesh_checks.h"
+#include "geometry/self_intersection.h"
 #include "tests/support/shared_data.h"
 
 using namespace pm;
@@ -367,4 +370,45 @@ TEST_CASE("coordinates: an STL cannot store one beyond the float range; check_co
   m.V(3, 2) = 2e6;
   CHECK_NOTHROW(check_coordinates_mm(m, "t.stl", 3e6));
   CHECK_THROWS_AS(check_coordinates_mm(m, "t.stl"), FileError);
+}
+
+TEST_CASE("write_mesh: an STL whose float rounding would fold the surface is refused; doubles are kept") {
+  // A sphere of radius 3 mm with edges of ~0.37 mm (level 3). Near the origin the floats of STL
+  // move a vertex by ~1e-7 mm; 1e7 mm away they keep whole mm (a float's step is 1 there), which
+  // folds it.
+  Mesh sphere = icosphere(3);
+  sphere.V *= 3.0;
+  REQUIRE(check_mesh(sphere).fe_ready());
+  const std::string near = temp_path("near.stl");
+  write_mesh(near, sphere);
+  CHECK(check_mesh(read_mesh(near)).fe_ready());
+
+  Mesh far = sphere;
+  far.V.array() += 1e7;
+  REQUIRE(check_mesh(far).fe_ready());  // in doubles the shift changes nothing
+  Mesh rounded = far;
+  rounded.V = far.V.cast<float>().cast<double>();
+  REQUIRE_FALSE(check_mesh(rounded).fe_ready());  // the case this test is about
+  const std::string far_stl = temp_path("far.stl");
+  try {
+    write_mesh(far_stl, far);
+    FAIL("rounding to floats folds the far sphere");
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    CHECK(what.rfind(far_stl + ": rounded to the 32-bit floats of STL", 0) == 0);
+    CHECK(what.find("write .obj, .ply or .vtk") != std::string::npos);
+  }
+  CHECK_FALSE(fs::exists(far_stl));
+  const std::string far_obj = temp_path("far.obj");
+  write_mesh(far_obj, far);
+  CHECK(check_mesh(read_mesh(far_obj)).fe_ready());
+
+  // A surface that already crosses itself is written as it is: rounding adds nothing.
+  Mesh folded = sphere;
+  folded.V.row(0) *= -1.5;  // through the far side
+  const std::size_t crossing = self_intersections(folded).size();
+  REQUIRE(crossing > 0);
+  const std::string folded_stl = temp_path("folded.stl");
+  write_mesh(folded_stl, folded);
+  CHECK(self_intersections(read_mesh(folded_stl)).size() == crossing);
 }
