@@ -113,10 +113,7 @@ int run_reconstruct(int argc, char** argv) {
     if (format != "stl" && format != "obj" && format != "ply" && format != "vtk")
       throw UsageError("--format: expected stl, obj, ply or vtk, got '" + format + "'");
     std::vector<recon::OrganRequest> organs;
-    for (const Organ& o : parse_organs("", labels)) {
-      if (o.labels.size() != 1) throw UsageError("--labels: give one label per organ ('" + o.name + "')");
-      organs.push_back({o.name, o.labels[0]});
-    }
+    for (const Organ& o : parse_patient_organs(labels)) organs.push_back({o.name, o.labels[0]});
     if (iterations >= 0) {  // asked for: exactly that many, for every organ
       options.refine.iterations = iterations;
       options.far_start_voxels = 0;

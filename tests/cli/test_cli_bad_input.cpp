@@ -190,6 +190,7 @@ const Case cases[] = {
     {"demo --out-dir shown --input empty.nii.gz", 1, "empty.nii.gz: no labels"},
     {"demo --out-dir shown --threads -3", 2, "--threads: must be >= 0"},
     {"demo --out-dir shown --input mask.nii.gz --labels a=0", 2, "--labels: label 0 is the background"},
+    {"demo --out-dir shown --input mask.nii.gz --labels a=1,b=1", 2, "--labels: label 1 given to 'a' and 'b'"},
     {"fit thin.nii.gz --label 1 -o out.stl --iterations 5", 1, "thin.nii.gz: the slice interpolation"},
     // reconstruct
     {"reconstruct mask.nii.gz --labels bladder=1 --out-dir rec --iterations -1", 2, "--iterations: must be >= 0"},

@@ -175,6 +175,8 @@ TEST_CASE("reconstruct: bad input is one line, exit 1 or 2, and leaves nothing b
       {(f / "missing.nii.gz") + " --labels bladder=1" + model + " --out-dir " + (f / "o4"), 1, "missing.nii.gz"},
       {f.labels() + " --labels bladder=1" + model + " --out-dir " + (f / "a_file/sub"), 1, "a_file"},
       {f.labels() + " --labels bladder=1,bladder=2" + model + " --out-dir " + (f / "o5"), 2, "bladder"},
+      {f.labels() + " --labels bladder=1,uterus=1" + model + " --out-dir " + (f / "o8"), 2,
+       "--labels: label 1 given to 'bladder' and 'uterus'"},
       {f.labels() + " --labels bladder=1" + model + " --out-dir " + (f / "o6") + " --format xyz", 2, "--format"},
       {f.labels() + " --labels bladder=1" + model + " --out-dir " + (f / "o7") + " --iterations -3", 2, "--iterations"},
       {f.labels() + " --labels bladder=1" + model, 2, "--out-dir"},
