@@ -76,7 +76,10 @@ double signed_volume(const Mesh& mesh) {
   // closed mesh, without the cancellation that products of coordinates far from the origin have
   // (a 3 mm sphere 1e7 mm away came out at -7.6e5 mm^3).
   Eigen::Vector3d o = Eigen::Vector3d::Zero();
-  if (mesh.V.rows() > 0) o = 0.5 * (mesh.V.colwise().minCoeff() + mesh.V.colwise().maxCoeff()).transpose();
+  if (mesh.V.rows() > 0) {
+    const BoundingBox box = bounding_box(mesh);
+    o = 0.5 * (box.min + box.max);
+  }
   double six_volume = 0.0;
   for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
     const Eigen::Vector3d a = corner(mesh, f, 0) - o, b = corner(mesh, f, 1) - o, c = corner(mesh, f, 2) - o;

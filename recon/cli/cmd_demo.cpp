@@ -82,7 +82,7 @@ int run_demo(int argc, char** argv) {
     const bool phantom_subject = input.empty();
     const fs::path phantom_dir = fs::path(out_dir) / "phantom";
     if (!phantom_subject && !labels_text.empty())
-      for (const Organ& o : parse_patient_organs(labels_text)) organs.push_back({o.name, o.labels[0]});
+      organs = parse_patient_organs(labels_text);
     OutputSet outputs(force ? Overwrite::allow : Overwrite::refuse, phantom_subject ? std::vector<std::string>{}
                                                                                    : std::vector<std::string>{input});
     outputs.directory(out_dir, "--out-dir");

@@ -112,8 +112,7 @@ int run_reconstruct(int argc, char** argv) {
     if (out_dir.empty()) throw UsageError("--out-dir DIR is required");
     if (format != "stl" && format != "obj" && format != "ply" && format != "vtk")
       throw UsageError("--format: expected stl, obj, ply or vtk, got '" + format + "'");
-    std::vector<recon::OrganRequest> organs;
-    for (const Organ& o : parse_patient_organs(labels)) organs.push_back({o.name, o.labels[0]});
+    std::vector<recon::OrganRequest> organs = parse_patient_organs(labels);
     if (iterations >= 0) {  // asked for: exactly that many, for every organ
       options.refine.iterations = iterations;
       options.far_start_voxels = 0;

@@ -56,14 +56,14 @@ std::vector<Organ> parse_organs(const std::string& label, const std::string& lab
   return organs;
 }
 
-std::vector<Organ> parse_patient_organs(const std::string& labels) {
-  std::vector<Organ> organs = parse_organs("", labels);
-  for (std::size_t k = 0; k < organs.size(); ++k) {
-    const Organ& o = organs[k];  // one label each: parse_organs gives --labels' organs one
-    for (std::size_t j = 0; j < k; ++j)
-      if (organs[j].labels[0] == o.labels[0])
-        throw UsageError("--labels: label " + std::to_string(o.labels[0]) + " given to '" + organs[j].name + "' and '" +
+std::vector<recon::OrganRequest> parse_patient_organs(const std::string& labels) {
+  std::vector<recon::OrganRequest> organs;
+  for (const Organ& o : parse_organs("", labels)) {  // --labels gives each organ one label
+    for (const recon::OrganRequest& other : organs)
+      if (other.label == o.labels[0])
+        throw UsageError("--labels: label " + std::to_string(o.labels[0]) + " given to '" + other.name + "' and '" +
                          o.name + "': the organs of one patient do not overlap");
+    organs.push_back({o.name, o.labels[0]});
   }
   return organs;
 }

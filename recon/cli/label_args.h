@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "recon/reconstruct.h"
+
 namespace pm::cli {
 
 struct Organ {
@@ -17,8 +19,8 @@ struct Organ {
 // --label N[,M...] gives one organ; --labels name=N,... gives one organ per name.
 // Throws UsageError on malformed text.
 std::vector<Organ> parse_organs(const std::string& label, const std::string& labels);
-// --labels name=N,... naming the organs of one patient (reconstruct, demo): as parse_organs (one
-// label per organ), and no label given to two organs. Throws UsageError otherwise.
-std::vector<Organ> parse_patient_organs(const std::string& labels);
+// --labels name=N,... naming the organs of one patient (reconstruct, demo): as parse_organs, one
+// label per organ, and no label given to two organs. Throws UsageError otherwise.
+std::vector<recon::OrganRequest> parse_patient_organs(const std::string& labels);
 
 }  // namespace pm::cli
